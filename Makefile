@@ -1,0 +1,40 @@
+# granflow: one command sets up and runs the demo, one runs the tests.
+#   make demo   -> install what is missing, run the default hopper and tumbler scenes
+#   make test   -> install what is missing, run the test suite
+SHELL := /bin/bash
+VENV  ?= .venv
+PY    := $(VENV)/bin/python
+GRANFLOW := $(VENV)/bin/granflow
+RUNS  ?= runs
+NP    ?= 1
+export OMPI_ALLOW_RUN_AS_ROOT := 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+
+.PHONY: setup demo test hopper tumbler report crosscheck bench stability clean help
+
+help:   ## list the targets
+	@grep -E '^[a-z]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
+
+setup: $(VENV)/.installed /usr/bin/liggghts ## install LIGGGHTS (Debian) and the Python environment
+
+/usr/bin/liggghts:
+	@echo "== installing Debian liggghts"
+	@if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq liggghts >/dev/null
+
+$(VENV)/.installed: pyproject.toml
+	@echo "== creating $(VENV) and installing granflow"
+	@test -x $(PY) || python3 -m venv $(VENV)
+	@$(PY) -m pip install -q --upgrade pip >/dev/null
+	@$(PY) -m pip install -q -e '.[lammps,test]'
+	@touch $@
+
+demo: setup ## run the small default hopper and tumbler scenes and print their headline numbers
+	$(GRANFLOW) run inputs/hopper.yaml --out $(RUNS) --np $(NP)
+	$(GRANFLOW) run inputs/tumbler.yaml --out $(RUNS) --np $(NP)
+
+test: setup ## run the test suite (real engines on tiny scenes)
+	$(VENV)/bin/pytest -q
+
+clean: ## remove run directories and the mesh cache (keeps .venv)
+	rm -rf $(RUNS) meshes/cache
