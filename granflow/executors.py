@@ -1,0 +1,368 @@
+"""Executors for sweeps: a bounded local process pool, and one Slurm job array.
+
+Both run ``python -m granflow run points/NNNN.yaml --out OUT --np NP --quiet``
+per point and leave ``status/NNNN.{started,done,failed}`` in the sweep folder;
+whether a point is done is decided by its run directory's manifest alone.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
+
+from .errors import EngineNotFound, GranflowError
+
+if TYPE_CHECKING:
+    from .sweep import Point, Sweep
+
+ARRAY_TEMPLATE = "array.sh.j2"
+
+
+def cpu_count() -> int:
+    """CPUs this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def run_command(point_file: Path, out_root: Path, np: int) -> list[str]:
+    """The command that runs one point (works without the console script on PATH)."""
+    return [sys.executable, "-m", "granflow", "run", str(point_file), "--out", str(out_root),
+            "--np", str(np), "--quiet"]
+
+
+@contextmanager
+def sweep_lock(sweep: "Sweep") -> Iterator[None]:
+    """Refuse a second executor working on the same sweep folder at the same time."""
+    sweep.dir.mkdir(parents=True, exist_ok=True)
+    fh = open(sweep.dir / ".lock", "w")
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise GranflowError(f"{sweep.dir}: another 'granflow sweep' is working on this sweep") from None
+        yield
+    finally:
+        fh.close()
+
+
+# ---------------------------------------------------------------- local
+
+class _Progress:
+    """One status line: done / running / failed of the points to run."""
+
+    def __init__(self, total: int, stream: TextIO = sys.stderr) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, desc="sweep", unit="pt", file=stream, dynamic_ncols=True,
+                        disable=total == 0)
+
+    def update(self, finished: int, running: int, failed: int) -> None:
+        self.bar.set_postfix_str(f"running {running}, failed {failed}", refresh=False)
+        self.bar.update(finished - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _stop_group(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
+    """SIGINT, then SIGTERM, then SIGKILL the child's whole process group."""
+    for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, grace_s), (signal.SIGKILL, 5.0)):
+        if proc.poll() is not None:
+            break
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+    try:  # leftovers (e.g. MPI ranks) in the group
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1,
+              poll_s: float = 0.2) -> bool:
+    """Run ``todo`` with at most ``jobs`` processes; returns True if interrupted (Ctrl-C/TERM).
+
+    Each child gets its own process group, so Ctrl-C reaches only this process,
+    which then stops every running child's group and leaves finished points
+    alone; interrupted points count as missing on the next run.
+    """
+    if jobs < 1:
+        raise GranflowError(f"--jobs must be at least 1, got {jobs}")
+    queue = list(todo)
+    running: dict[int, tuple["Point", subprocess.Popen[bytes]]] = {}
+    finished = failed = 0
+    progress = _Progress(len(queue))
+    old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    interrupted = False
+    try:
+        with sweep_lock(sweep):
+            while queue or running:
+                while queue and len(running) < jobs:
+                    p = queue.pop(0)
+                    sweep.clear_status(p)
+                    sweep.status_file(p, "started").write_text(f"{time.time():.3f} local pid {os.getpid()}\n")
+                    log = open(sweep.dir / "logs" / f"local_{p.tag}.out", "wb")
+                    try:
+                        proc = subprocess.Popen(run_command(sweep.point_file(p), sweep.out_root, np),
+                                                stdin=subprocess.DEVNULL, stdout=log,
+                                                stderr=subprocess.STDOUT, start_new_session=True)
+                    except OSError as err:
+                        raise EngineNotFound(f"cannot start {sys.executable}: {err}") from None
+                    finally:
+                        log.close()
+                    running[proc.pid] = (p, proc)
+                for pid, (p, proc) in list(running.items()):
+                    rc = proc.poll()
+                    if rc is None:
+                        continue
+                    del running[pid]
+                    finished += 1
+                    what = "done" if rc == 0 else "failed"
+                    failed += rc != 0
+                    sweep.status_file(p, what).write_text(f"{time.time():.3f} exit {rc}\n")
+                progress.update(finished, len(running), failed)
+                if queue or running:
+                    time.sleep(poll_s)
+    except KeyboardInterrupt:
+        interrupted = True
+        for p, proc in running.values():
+            _stop_group(proc)
+            sweep.clear_status(p)  # neither done nor failed: missing on the next run
+        running.clear()
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        for p, proc in running.values():  # an unexpected error: do not leave orphans
+            _stop_group(proc, grace_s=1.0)
+        progress.close()
+    if interrupted:
+        print(f"interrupted: stopped the running points; {finished} finished this time "
+              "(re-run the same command to continue)", file=sys.stderr, flush=True)
+    return interrupted
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+# ---------------------------------------------------------------- slurm
+
+@dataclass
+class SlurmResult:
+    """What ``run_slurm`` did."""
+
+    script: Path
+    job_id: str | None  # None: nothing submitted
+    followed: bool  # True once the job left the queue (or nothing was submitted)
+    tasks: list[str]  # point tags, in array-task order
+
+
+def render_array_script(sweep: "Sweep", tags: Sequence[str], index_file: Path, *, np: int,
+                        python: str | None = None) -> str:
+    """The array job script for the given points; every value is shell-quoted."""
+    import jinja2
+
+    from .paths import templates_dir
+
+    opts = sweep.spec.slurm
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir() / "slurm")),
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
+                             trim_blocks=True, lstrip_blocks=True, autoescape=False)
+    env.filters["q"] = lambda v: shlex.quote(str(v))
+    array = f"0-{len(tags) - 1}" + (f"%{opts.max_concurrent}" if opts.max_concurrent else "")
+    return env.get_template(ARRAY_TEMPLATE).render(
+        job_name=opts.job_name or f"gf-{sweep.spec.name}"[:64],
+        array=array,
+        n_tasks=len(tags),
+        ntasks=opts.tasks or np,
+        time=opts.time,
+        partition=opts.partition,
+        account=opts.account,
+        extra=list(opts.extra),
+        log_pattern=str(sweep.dir / "logs" / "%A_%a.out"),
+        sweep_dir=str(sweep.dir),
+        index_file=str(index_file),
+        out_root=str(sweep.out_root.resolve()),
+        python=python or sys.executable,
+        tags=list(tags),
+    )
+
+
+def write_array_script(sweep: "Sweep", todo: Sequence["Point"], *, np: int) -> tuple[Path, list[str]]:
+    """Write the index file (content-named, never overwritten) and ``array.sh``."""
+    tags = [p.tag for p in todo]
+    slurm_dir = sweep.dir / "slurm"
+    slurm_dir.mkdir(parents=True, exist_ok=True)
+    body = "".join(t + "\n" for t in tags)
+    index = slurm_dir / f"tasks-{hashlib.sha256(body.encode()).hexdigest()[:10]}.txt"
+    if not index.exists():
+        from .sweep import atomic_write_text
+
+        atomic_write_text(index, body)
+    script = sweep.dir / "array.sh"
+    from .sweep import atomic_write_text
+
+    atomic_write_text(script, render_array_script(sweep, tags, index.resolve(), np=np))
+    script.chmod(0o755)
+    return script, tags
+
+
+def _slurm(argv: list[str], timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
+    try:
+        return subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    except FileNotFoundError:
+        raise EngineNotFound(f"'{argv[0]}' not found: is Slurm installed and on PATH?") from None
+    except subprocess.TimeoutExpired:
+        raise GranflowError(f"'{' '.join(argv)}' did not answer within {timeout:.0f} s") from None
+
+
+def _jobs_file(sweep: "Sweep") -> Path:
+    return sweep.dir / "slurm" / "jobs.json"
+
+
+def _read_jobs(sweep: "Sweep") -> list[dict[str, object]]:
+    try:
+        return list(json.loads(_jobs_file(sweep).read_text()))
+    except (OSError, ValueError):
+        return []
+
+
+def active_jobs(job_ids: Sequence[str]) -> dict[str, list[str]]:
+    """{job id: [states]} of those jobs (and their array tasks) squeue still lists."""
+    if not job_ids:
+        return {}
+    res = _slurm(["squeue", "-h", "-r", "-j", ",".join(job_ids), "-o", "%F %T"])
+    if res.returncode != 0:
+        if "Invalid job id" in res.stderr:
+            return {}
+        raise GranflowError(f"squeue failed: {res.stderr.strip() or res.stdout.strip()}")
+    out: dict[str, list[str]] = {}
+    for line in res.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 2:
+            out.setdefault(parts[0], []).append(parts[1])
+    return out
+
+
+def queued_tags(sweep: "Sweep") -> set[str]:
+    """Points of this sweep in a job that is still queued or running (not to resubmit)."""
+    jobs = _read_jobs(sweep)
+    live = active_jobs([str(j["job_id"]) for j in jobs])
+    tags: set[str] = set()
+    for j in jobs:
+        if str(j["job_id"]) in live:
+            tags.update(str(t) for t in j["tasks"])  # type: ignore[union-attr]
+    return tags
+
+
+def sacct_states(job_id: str) -> dict[str, str] | None:
+    """{array task id: state} from sacct, or None where accounting is not available."""
+    try:
+        res = _slurm(["sacct", "-n", "-P", "-X", "-j", job_id, "-o", "JobID,State"], timeout=30)
+    except GranflowError:
+        return None
+    if res.returncode != 0:
+        return None
+    states = {}
+    for line in res.stdout.splitlines():
+        jid, _, state = line.partition("|")
+        if "_" in jid:
+            states[jid.split("_", 1)[1]] = state.split()[0] if state else ""
+    return states or None
+
+
+def run_slurm(sweep: "Sweep", todo: Sequence["Point"], *, np: int = 1, dry_run: bool = False,
+              follow: bool = True, poll_s: float = 5.0, timeout_s: float | None = None,
+              stream: TextIO = sys.stderr) -> SlurmResult:
+    """Submit the missing/failed points as one array, then follow it until it leaves the queue."""
+    with sweep_lock(sweep):
+        skip = set() if dry_run else queued_tags(sweep)
+        if skip:
+            print(f"{len(skip)} points are already queued or running in an earlier job; not resubmitted",
+                  file=stream, flush=True)
+        todo = [p for p in todo if p.tag not in skip]
+        script = sweep.dir / "array.sh"
+        if not todo:
+            print("nothing to submit", file=stream, flush=True)
+            job_ids = [str(j["job_id"]) for j in _read_jobs(sweep)] if skip else []
+            if follow and job_ids and not dry_run:
+                _follow(sweep, job_ids, poll_s, timeout_s, stream)
+            return SlurmResult(script=script, job_id=None, followed=True, tasks=[])
+        script, tags = write_array_script(sweep, todo, np=np)
+        if dry_run:
+            print(f"wrote {script} ({len(tags)} array tasks); submit it by hand with:\n"
+                  f"  sbatch {shlex.quote(str(script))}\n"
+                  f"then collect the table with the same 'granflow sweep' command once it has finished",
+                  flush=True)
+            return SlurmResult(script=script, job_id=None, followed=False, tasks=tags)
+        for p in todo:
+            sweep.clear_status(p)
+        res = _slurm(["sbatch", "--parsable", str(script)])
+        if res.returncode != 0:
+            raise GranflowError(f"sbatch refused {script}: {res.stderr.strip() or res.stdout.strip()}")
+        job_id = res.stdout.strip().split(";")[0]
+        if not job_id.isdigit():
+            raise GranflowError(f"sbatch gave no job id: {res.stdout.strip()!r}")
+        jobs = _read_jobs(sweep) + [{"job_id": job_id, "tasks": tags, "submitted": time.time()}]
+        from .sweep import atomic_write_text
+
+        atomic_write_text(_jobs_file(sweep), json.dumps(jobs, indent=1) + "\n")
+        print(f"submitted job array {job_id} ({len(tags)} points); logs in {sweep.dir / 'logs'}",
+              file=stream, flush=True)
+        if not follow:
+            return SlurmResult(script=script, job_id=job_id, followed=False, tasks=tags)
+        followed = _follow(sweep, [job_id], poll_s, timeout_s, stream)
+        states = sacct_states(job_id)
+        if states:
+            bad = {tags[int(i)]: s for i, s in states.items() if i.isdigit() and s != "COMPLETED"
+                   and int(i) < len(tags)}
+            if bad:
+                print("sacct: " + ", ".join(f"{t} {s}" for t, s in sorted(bad.items())), file=stream)
+        return SlurmResult(script=script, job_id=job_id, followed=followed, tasks=tags)
+
+
+def _follow(sweep: "Sweep", job_ids: Sequence[str], poll_s: float, timeout_s: float | None,
+            stream: TextIO) -> bool:
+    """Poll squeue (status files for progress) until the jobs are gone; False on Ctrl-C/timeout."""
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    last = ""
+    try:
+        while True:
+            live = active_jobs(job_ids)
+            states = [s for v in live.values() for s in v]
+            st = sweep.dir / "status"
+            line = (f"slurm {','.join(job_ids)}: pending {states.count('PENDING')}, "
+                    f"running {states.count('RUNNING')}, done {len(list(st.glob('*.done')))}, "
+                    f"failed {len(list(st.glob('*.failed')))}")
+            if line != last:
+                print(line, file=stream, flush=True)
+                last = line
+            if not live:
+                return True
+            if deadline is not None and time.monotonic() > deadline:
+                print(f"stopped following after {timeout_s:.0f} s; the jobs keep running",
+                      file=stream, flush=True)
+                return False
+            time.sleep(poll_s)
+    except KeyboardInterrupt:
+        print(f"stopped following; the jobs keep running (scancel {' '.join(job_ids)} to stop them). "
+              "Re-run the same command to collect.", file=stream, flush=True)
+        return False

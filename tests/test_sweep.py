@@ -1,0 +1,242 @@
+"""Sweeps: expansion on raw dicts, the sweep file's checks, the generated Slurm
+script, and a real local sweep of tiny LIGGGHTS scenes interrupted and resumed."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from granflow import sweep as sw
+from granflow.errors import SceneError
+from granflow.executors import render_array_script
+from granflow.physics import seeds_from
+
+BASE: dict[str, Any] = {
+    "name": "tiny",
+    "material": {"youngs_modulus": 5e6, "poisson_ratio": 0.3, "density": 2500,
+                 "restitution": 0.5, "friction": 0.5},
+    "particles": {"diameter": 0.004, "count": 200},
+    "geometry": {"kind": "hopper", "silo_diameter": 0.04, "orifice_diameter": 0.016},
+}
+
+
+def spec(**sections: Any) -> sw.SweepSpec:
+    return sw.parse_sweep({"base": copy.deepcopy(BASE), **sections}, Path("/x/s.yaml"))
+
+
+# ---------------------------------------------------------------- expansion (pure)
+
+def test_grid_is_a_cartesian_product_in_file_order() -> None:
+    s = spec(grid={"material.friction": [0.3, 0.5], "geometry.orifice_diameter": [0.012, 0.016, 0.02]})
+    combos = sw.combinations(s)
+    assert len(combos) == 6
+    assert combos[0] == {"material.friction": 0.3, "geometry.orifice_diameter": 0.012}
+    assert combos[-1] == {"material.friction": 0.5, "geometry.orifice_diameter": 0.02}
+    pts = sw.expand(s.base, combos)
+    assert pts[4]["material"]["friction"] == 0.5 and pts[4]["geometry"]["orifice_diameter"] == 0.016
+    assert pts[4]["material"]["density"] == 2500  # the rest of the base is kept
+    assert BASE["material"]["friction"] == 0.5 and s.base["material"]["friction"] == 0.5  # base untouched
+
+
+def test_zip_pairs_and_combines_with_grid_and_points() -> None:
+    s = spec(grid={"material.friction": [0.3, 0.5]},
+             zip={"material.restitution": [0.4, 0.9], "material.density": [2500, 1100]},
+             points=[{"particles.count": 100}, {"particles.count": 300}])
+    combos = sw.combinations(s)
+    assert len(combos) == 2 * 2 * 2
+    pairs = {(c["material.restitution"], c["material.density"]) for c in combos}
+    assert pairs == {(0.4, 2500), (0.9, 1100)}
+    assert s.swept_keys() == ["material.friction", "material.restitution", "material.density",
+                              "particles.count"]
+
+
+def test_repeats_derive_distinct_seeds_from_each_base_seed() -> None:
+    s = spec(grid={"material.friction": [0.3, 0.5]}, repeats=3)
+    combos = sw.combinations(s)
+    assert len(combos) == 6
+    assert [c["run.seed"] for c in combos[:3]] == seeds_from(1, 3)
+    assert len({c["run.seed"] for c in combos[:3]}) == 3
+    s2 = spec(grid={"run.seed": [5, 9]}, repeats=2)
+    assert [c["run.seed"] for c in sw.combinations(s2)] == seeds_from(5, 2) + seeds_from(9, 2)
+    assert "run.seed" in s.swept_keys()
+
+
+def test_dotted_keys_create_missing_mappings_and_index_lists() -> None:
+    data = copy.deepcopy(BASE)
+    sw.set_dotted(data, "run.discharge.duration", 0.5)
+    assert data["run"] == {"discharge": {"duration": 0.5}}
+    data["particles"] = {"distribution": [{"diameter": 0.004, "fraction": 1}], "count": 50}
+    sw.set_dotted(data, "particles.distribution.0.diameter", 0.003)
+    assert data["particles"]["distribution"][0]["diameter"] == 0.003
+    with pytest.raises(SceneError, match="particles.distribution.3"):
+        sw.set_dotted(data, "particles.distribution.3.diameter", 0.003)
+    with pytest.raises(SceneError, match="not a mapping"):
+        sw.set_dotted(data, "material.friction.x", 1)
+
+
+@pytest.mark.parametrize("sections, match", [
+    ({"grdi": {"material.friction": [0.3]}}, "unknown top-level key 'grdi'"),
+    ({"zip": {"material.friction": [0.3, 0.4], "material.density": [1000]}}, "equal lengths"),
+    ({"grid": {"material.friction": []}}, "non-empty list"),
+    ({"grid": {"material.friction": 0.3}}, "non-empty list"),
+    ({"grid": {"material friction": [0.3]}}, "dotted scene key"),
+    ({"grid": {"material.friction": [0.3]}, "zip": {"material.friction": [0.4]}}, "both grid and zip"),
+    ({"points": [{"material.friction": 0.3}], "grid": {"material.friction": [0.4]}}, "also in grid"),
+    ({"repeats": 0}, "repeats"),
+    ({"repeats": True}, "repeats"),
+    ({"name": "a b"}, "name"),
+    ({"slurm": {"partition": "short; rm -rf /"}}, "slurm.partition"),
+    ({"slurm": {"account": "$(whoami)"}}, "slurm.account"),
+    ({"slurm": {"time": "1h"}}, "slurm.time"),
+    ({"slurm": {"max_concurrent": 0}}, "max_concurrent"),
+    ({"slurm": {"qos": "high"}}, "unknown key 'qos'"),
+    ({"slurm": {"extra": ["#SBATCH --mem=4G; rm -rf /"]}}, "refused"),
+    ({"slurm": {"extra": ["#SBATCH --mem=4G\nrm -rf /"]}}, "refused"),
+    ({"slurm": {"extra": ["echo hi"]}}, "refused"),
+    ({"slurm": {"extra": ["#SBATCH --comment=`id`"]}}, "refused"),
+    ({"slurm": {"extra": ["#SBATCH --array=0-99"]}}, "sets --array itself"),
+])
+def test_bad_sweep_files_are_refused_with_the_key_named(sections: dict[str, Any], match: str) -> None:
+    with pytest.raises(SceneError, match=match):
+        spec(**sections)
+
+
+def test_base_can_be_a_path_relative_to_the_sweep_file(tmp_path: Path) -> None:
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "b.yaml").write_text(yaml.safe_dump(BASE))
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({"base": "scenes/b.yaml",
+                                                     "grid": {"material.friction": [0.2]}}))
+    s = sw.load_sweep(tmp_path / "s.yaml")
+    assert s.base == BASE and s.base_dir == (tmp_path / "scenes").resolve() and s.name == "s"
+
+
+def test_extra_lines_that_are_plain_sbatch_options_pass() -> None:
+    s = spec(slurm={"extra": ["#SBATCH --mem=4G", "#SBATCH --constraint=skylake",
+                              "#SBATCH --mail-type=END"], "partition": "short", "time": "1-00:30:00"})
+    assert s.slurm.extra == ("#SBATCH --mem=4G", "#SBATCH --constraint=skylake", "#SBATCH --mail-type=END")
+
+
+# ---------------------------------------------------------------- scene validation of points
+
+def _fake_run_dirs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Run dirs without the pipeline module: <out>/<kind>-<id>."""
+    import types
+
+    fake = types.ModuleType("granflow.pipeline")
+    fake.run_dir_for = lambda scene, out: Path(out) / f"{scene.geometry.kind}-{scene.scene_id()}"  # type: ignore[attr-defined]
+    try:
+        import granflow.pipeline  # noqa: F401
+    except ImportError:
+        monkeypatch.setitem(sys.modules, "granflow.pipeline", fake)
+
+
+def test_points_are_validated_as_scenes(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    _fake_run_dirs(monkeypatch)
+    with pytest.raises(SceneError, match="material.frictoin"):
+        sw.build_sweep(spec(grid={"material.frictoin": [0.3]}), tmp_path)
+    with pytest.raises(SceneError, match="point 1"):
+        sw.build_sweep(spec(grid={"material.friction": [0.3, -1.0]}), tmp_path)
+
+
+def test_one_and_one_point_zero_are_the_same_point(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    _fake_run_dirs(monkeypatch)
+    with pytest.raises(SceneError, match="same scene"):
+        sw.build_sweep(spec(grid={"material.density": [2500, 2500.0]}), tmp_path)
+    a = sw.build_sweep(spec(grid={"material.density": [2000, 2500]}), tmp_path)
+    b = sw.build_sweep(spec(grid={"material.density": [2000.0, 2500.0]}), tmp_path)
+    assert [p.scene_id for p in a.points] == [p.scene_id for p in b.points]
+    assert a.dir == b.dir
+    assert a.points[0].scene_id != a.points[1].scene_id
+
+
+def test_written_layout(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    _fake_run_dirs(monkeypatch)
+    s = sw.build_sweep(spec(grid={"material.friction": [0.3, 0.4, 0.6]}), tmp_path)
+    s.write()
+    assert s.dir.parent == tmp_path / "sweeps" and s.dir.name.startswith("s-")
+    assert sorted(p.name for p in (s.dir / "points").iterdir()) == ["0000.yaml", "0001.yaml", "0002.yaml"]
+    assert yaml.safe_load((s.dir / "points" / "0002.yaml").read_text())["material"]["friction"] == 0.6
+    index = json.loads((s.dir / "points.json").read_text())
+    assert index["points"]["0001"]["scene_id"] == s.points[1].scene_id
+    assert index["points"]["0001"]["run_dir"] == str(s.points[1].run_dir)
+    assert index["swept_keys"] == ["material.friction"]
+
+
+# ---------------------------------------------------------------- the generated script
+
+def _sweep_for_script(tmp_path: Path, **slurm: Any) -> sw.Sweep:
+    s = spec(grid={"material.friction": [0.3, 0.4, 0.6]}, slurm=slurm)
+    pts = [sw.Point(index=i, overrides={}, data={}, scene_id=f"{i:012d}", run_dir=tmp_path / f"r{i}")
+           for i in range(3)]
+    return sw.Sweep(spec=s, points=pts, out_root=tmp_path / "out dir")
+
+
+def test_script_contents(tmp_path: Path) -> None:
+    sweep = _sweep_for_script(tmp_path, partition="short", account="proj-42", time="02:00:00",
+                              max_concurrent=2, tasks=4, extra=["#SBATCH --mem=2G"])
+    text = render_array_script(sweep, ["0000", "0002"], tmp_path / "idx.txt", np=1)
+    lines = text.splitlines()
+    assert lines[0] == "#!/bin/bash"
+    for want in ("#SBATCH --array=0-1%2", "#SBATCH --ntasks=4", "#SBATCH --partition=short",
+                 "#SBATCH --account=proj-42", "#SBATCH --time=02:00:00", "#SBATCH --mem=2G",
+                 "#SBATCH --output=" + shlex.quote(f"{sweep.dir}/logs/%A_%a.out")):
+        assert want in lines, want
+    # every #SBATCH line comes before the first command, or sbatch ignores it
+    first_cmd = next(i for i, ln in enumerate(lines) if ln and not ln.startswith("#"))
+    assert max(i for i, ln in enumerate(lines) if ln.startswith("#SBATCH")) < first_cmd
+    assert f"OUT_ROOT={shlex.quote(str(tmp_path / 'out dir'))}" in lines  # space -> quoted
+    assert "-m granflow run" in text and "--quiet" in text
+    subprocess.run(["bash", "-n"], input=text, text=True, check=True)
+
+
+def test_script_without_options_has_no_empty_sbatch_lines(tmp_path: Path) -> None:
+    text = render_array_script(_sweep_for_script(tmp_path), ["0001"], tmp_path / "i.txt", np=2)
+    assert "#SBATCH --array=0-0\n" in text and "#SBATCH --ntasks=2\n" in text
+    assert "--partition" not in text and "--account" not in text and "--time" not in text
+    assert "\n\n\n" not in text
+
+
+def test_hostile_values_never_reach_the_script(tmp_path: Path) -> None:
+    with pytest.raises(SceneError, match="partition"):
+        _sweep_for_script(tmp_path, partition="debug; rm -rf /")
+    # values that pass validation but come from paths are quoted
+    sweep = _sweep_for_script(tmp_path)
+    sweep.out_root = tmp_path / "a'b; rm -rf x"
+    text = render_array_script(sweep, ["0000"], tmp_path / "i.txt", np=1)
+    assert f"OUT_ROOT={shlex.quote(str(sweep.out_root))}" in text
+    assert shlex.split(text.split("OUT_ROOT=", 1)[1].splitlines()[0]) == [str(sweep.out_root)]
+
+
+def test_script_runs_the_mapped_point(tmp_path: Path) -> None:
+    """Execute the script as Slurm would, with a stand-in python: task 1 -> the 2nd listed point."""
+    sweep = _sweep_for_script(tmp_path)
+    for sub in ("status", "points", "logs"):
+        (sweep.dir / sub).mkdir(parents=True)
+    fake = tmp_path / "fakepython"
+    fake.write_text("#!/bin/bash\nprintf '%s\\n' \"$@\" > \"$(dirname \"$0\")/called\"\n")
+    fake.chmod(0o755)
+    index = tmp_path / "idx.txt"
+    index.write_text("0000\n0002\n")
+    from granflow.executors import render_array_script as r
+
+    script = tmp_path / "array.sh"
+    script.write_text(r(sweep, ["0000", "0002"], index, np=1, python=str(fake)))
+    env = {**os.environ, "SLURM_ARRAY_TASK_ID": "1", "SLURM_NTASKS": "3", "SLURM_ARRAY_JOB_ID": "77"}
+    subprocess.run(["bash", str(script)], env=env, check=True)
+    called = (tmp_path / "called").read_text().splitlines()
+    assert called[:3] == ["-m", "granflow", "run"] and called[3] == str(sweep.dir / "points" / "0002.yaml")
+    assert called[called.index("--np") + 1] == "3"
+    assert (sweep.dir / "status" / "0002.done").exists() and (sweep.dir / "status" / "0002.started").exists()
+    env["SLURM_ARRAY_TASK_ID"] = "5"
+    assert subprocess.run(["bash", str(script)], env=env, capture_output=True).returncode == 2
