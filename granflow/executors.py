@@ -16,7 +16,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -98,12 +98,14 @@ def _stop_group(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
 
 
 def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1,
-              poll_s: float = 0.2) -> bool:
+              poll_s: float = 0.2,
+              command: Callable[[Path, Path, int], list[str]] = run_command) -> bool:
     """Run ``todo`` with at most ``jobs`` processes; returns True if interrupted (Ctrl-C/TERM).
 
     Each child gets its own process group, so Ctrl-C reaches only this process,
     which then stops every running child's group and leaves finished points
-    alone; interrupted points count as missing on the next run.
+    alone; interrupted points count as missing on the next run. ``command``
+    builds the argv for one point (default: ``run_command``).
     """
     if jobs < 1:
         raise GranflowError(f"--jobs must be at least 1, got {jobs}")
@@ -122,7 +124,7 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
                     sweep.status_file(p, "started").write_text(f"{time.time():.3f} local pid {os.getpid()}\n")
                     log = open(sweep.dir / "logs" / f"local_{p.tag}.out", "wb")
                     try:
-                        proc = subprocess.Popen(run_command(sweep.point_file(p), sweep.out_root, np),
+                        proc = subprocess.Popen(command(sweep.point_file(p), sweep.out_root, np),
                                                 stdin=subprocess.DEVNULL, stdout=log,
                                                 stderr=subprocess.STDOUT, start_new_session=True)
                     except OSError as err:
@@ -206,7 +208,8 @@ def render_array_script(sweep: "Sweep", tags: Sequence[str], index_file: Path, *
     )
 
 
-def write_array_script(sweep: "Sweep", todo: Sequence["Point"], *, np: int) -> tuple[Path, list[str]]:
+def write_array_script(sweep: "Sweep", todo: Sequence["Point"], *, np: int,
+                       python: str | None = None) -> tuple[Path, list[str]]:
     """Write the index file (content-named, never overwritten) and ``array.sh``."""
     tags = [p.tag for p in todo]
     slurm_dir = sweep.dir / "slurm"
@@ -220,7 +223,7 @@ def write_array_script(sweep: "Sweep", todo: Sequence["Point"], *, np: int) -> t
     script = sweep.dir / "array.sh"
     from .sweep import atomic_write_text
 
-    atomic_write_text(script, render_array_script(sweep, tags, index.resolve(), np=np))
+    atomic_write_text(script, render_array_script(sweep, tags, index.resolve(), np=np, python=python))
     script.chmod(0o755)
     return script, tags
 
@@ -291,8 +294,11 @@ def sacct_states(job_id: str) -> dict[str, str] | None:
 
 def run_slurm(sweep: "Sweep", todo: Sequence["Point"], *, np: int = 1, dry_run: bool = False,
               follow: bool = True, poll_s: float = 5.0, timeout_s: float | None = None,
-              stream: TextIO = sys.stderr) -> SlurmResult:
-    """Submit the missing/failed points as one array, then follow it until it leaves the queue."""
+              python: str | None = None, stream: TextIO = sys.stderr) -> SlurmResult:
+    """Submit the missing/failed points as one array, then follow it until it leaves the queue.
+
+    ``python`` is the interpreter the tasks run (default: this one, ``sys.executable``).
+    """
     with sweep_lock(sweep):
         skip = set() if dry_run else queued_tags(sweep)
         if skip:
@@ -306,7 +312,7 @@ def run_slurm(sweep: "Sweep", todo: Sequence["Point"], *, np: int = 1, dry_run: 
             if follow and job_ids and not dry_run:
                 _follow(sweep, job_ids, poll_s, timeout_s, stream)
             return SlurmResult(script=script, job_id=None, followed=True, tasks=[])
-        script, tags = write_array_script(sweep, todo, np=np)
+        script, tags = write_array_script(sweep, todo, np=np, python=python)
         if dry_run:
             print(f"wrote {script} ({len(tags)} array tasks); submit it by hand with:\n"
                   f"  sbatch {shlex.quote(str(script))}\n"

@@ -5,10 +5,28 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+import copy
+import json
+
+import pytest
+
+from granflow import sweep as sw
+from granflow.executors import run_slurm
+
 try:  # tests/ is a plain folder (pytest puts it on sys.path) or a package
-    from slurm_cluster import SlurmCluster, slurm_cluster, wait_for_jobs  # noqa: F401 (fixture)
+    from slurm_cluster import (SlurmCluster, slurm_cluster, standin_modules,  # noqa: F401 (fixture)
+                               wait_for_jobs, write_standin_runner)
 except ImportError:  # pragma: no cover
-    from tests.slurm_cluster import SlurmCluster, slurm_cluster, wait_for_jobs  # noqa: F401
+    from tests.slurm_cluster import (SlurmCluster, slurm_cluster, standin_modules,  # noqa: F401
+                                     wait_for_jobs, write_standin_runner)
+
+BASE = {
+    "name": "tiny",
+    "material": {"youngs_modulus": 5e6, "poisson_ratio": 0.3, "density": 2500,
+                 "restitution": 0.5, "friction": 0.5},
+    "particles": {"diameter": 0.004, "count": 200},
+    "geometry": {"kind": "hopper", "silo_diameter": 0.04, "orifice_diameter": 0.016},
+}
 
 
 def test_cluster_runs_a_throttled_array(slurm_cluster: SlurmCluster, tmp_path: Path) -> None:
@@ -25,3 +43,48 @@ def test_cluster_runs_a_throttled_array(slurm_cluster: SlurmCluster, tmp_path: P
     assert [p.name for p in outputs] == [f"task_{i}.out" for i in range(4)], slurm_cluster.log_tails()
     for i, p in enumerate(outputs):
         assert p.read_text().strip() == f"task={i} job={job_id}"
+
+
+def test_array_of_standin_points_resubmits_only_failed(slurm_cluster: SlurmCluster, tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Executor logic on the real Slurm with a stand-in runner: submit, follow, collect, resubmit."""
+    standin_modules(monkeypatch)
+    spec = sw.parse_sweep({"base": copy.deepcopy(BASE), "grid": {"material.friction": [0.2, 0.3, 0.4]},
+                           "slurm": {"max_concurrent": 2, "time": "5"}}, tmp_path / "s.yaml")
+    sweep = sw.build_sweep(spec, tmp_path / "out with space")
+    sweep.write()
+    runner = str(write_standin_runner(tmp_path / "py"))
+    monkeypatch.setenv("STANDIN_FAIL", "0001")
+    res = run_slurm(sweep, sweep.todo(), python=runner, poll_s=0.3, timeout_s=90)
+    assert res.job_id and res.followed and res.tasks == ["0000", "0001", "0002"]
+    assert sweep.statuses() == {0: "done", 1: "failed", 2: "done"}, slurm_cluster.log_tails()
+    assert len(list((sweep.dir / "logs").glob(f"{res.job_id}_*.out"))) == 3  # quoted --output worked
+    assert list(sweep.collect()["point"]) == [0, 2]
+    monkeypatch.delenv("STANDIN_FAIL")
+    res2 = run_slurm(sweep, sweep.todo(), python=runner, poll_s=0.3, timeout_s=90)
+    assert res2.tasks == ["0001"] and res2.job_id != res.job_id
+    assert "--array=0-0%2" in (sweep.dir / "array.sh").read_text()
+    assert sweep.statuses() == {0: "done", 1: "done", 2: "done"}
+    res3 = run_slurm(sweep, sweep.todo(), python=runner, poll_s=0.3)
+    assert res3.job_id is None and res3.tasks == []
+    jobs = json.loads((sweep.dir / "slurm" / "jobs.json").read_text())
+    assert [j["job_id"] for j in jobs] == [res.job_id, res2.job_id]
+    log = (sweep.out_root / "standin-runs.log").read_text().splitlines()
+    assert sorted(ln for ln in log if ln.startswith("start")) == [
+        "start 0000", "start 0001", "start 0001", "start 0002"]
+
+
+def test_queued_points_are_not_submitted_twice(slurm_cluster: SlurmCluster, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    standin_modules(monkeypatch)
+    spec = sw.parse_sweep({"base": copy.deepcopy(BASE), "grid": {"material.friction": [0.2, 0.3]}},
+                          tmp_path / "q.yaml")
+    sweep = sw.build_sweep(spec, tmp_path / "out")
+    sweep.write()
+    runner = str(write_standin_runner(tmp_path / "py"))
+    monkeypatch.setenv("STANDIN_DELAY", "3")
+    first = run_slurm(sweep, sweep.todo(), python=runner, follow=False)
+    assert first.job_id and not first.followed
+    again = run_slurm(sweep, sweep.todo(), python=runner, poll_s=0.3, timeout_s=60)
+    assert again.job_id is None  # it waited for the first job instead of resubmitting
+    assert sweep.statuses() == {0: "done", 1: "done"}

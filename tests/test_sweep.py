@@ -240,3 +240,83 @@ def test_script_runs_the_mapped_point(tmp_path: Path) -> None:
     assert (sweep.dir / "status" / "0002.done").exists() and (sweep.dir / "status" / "0002.started").exists()
     env["SLURM_ARRAY_TASK_ID"] = "5"
     assert subprocess.run(["bash", str(script)], env=env, capture_output=True).returncode == 2
+
+
+# ---------------------------------------------------------------- local executor, stand-in runner
+
+try:
+    from slurm_cluster import standin_modules, write_standin_runner
+except ImportError:  # pragma: no cover - tests/ as a package
+    from tests.slurm_cluster import standin_modules, write_standin_runner
+
+
+def _standin_sweep(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, frictions: list[float]) -> sw.Sweep:
+    standin_modules(monkeypatch)
+    s = sw.build_sweep(spec(grid={"material.friction": frictions}), tmp_path / "out")
+    s.write()
+    return s
+
+
+def _log(tmp_path: Path) -> list[str]:
+    p = tmp_path / "out" / "standin-runs.log"
+    return p.read_text().splitlines() if p.exists() else []
+
+
+def test_local_pool_runs_missing_and_failed_points_only(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from granflow.executors import run_local, run_command
+
+    s = _standin_sweep(monkeypatch, tmp_path, [0.1, 0.2, 0.3, 0.4])
+    runner = str(write_standin_runner(tmp_path / "py"))
+    cmd = lambda f, o, n: [runner, *run_command(f, o, n)[1:]]  # noqa: E731
+    monkeypatch.setenv("STANDIN_FAIL", "0002")
+    assert run_local(s, s.todo(), jobs=2, command=cmd) is False
+    assert s.statuses() == {0: "done", 1: "done", 2: "failed", 3: "done"}
+    table = s.collect()
+    assert list(table["point"]) == [0, 1, 3]  # never an incomplete point
+    assert list(table["material.friction"]) == [0.1, 0.2, 0.4]
+    assert list(table["friction_x10"]) == pytest.approx([1.0, 2.0, 4.0])
+    assert list(table["nested.a"]) == [1, 1, 1]
+    import pandas as pd
+
+    assert pd.read_parquet(s.dir / "results.parquet").equals(pd.read_csv(s.dir / "results.csv"))
+    assert not list(s.dir.glob(".results*"))  # no temp files left
+    monkeypatch.delenv("STANDIN_FAIL")
+    assert [p.tag for p in s.todo()] == ["0002"]
+    run_local(s, s.todo(), jobs=2, command=cmd)
+    starts = [ln for ln in _log(tmp_path) if ln.startswith("start")]
+    assert sorted(starts) == ["start 0000", "start 0001", "start 0002", "start 0002", "start 0003"]
+    assert len(s.collect()) == 4 and s.todo() == []
+
+
+def test_local_pool_interrupt_stops_children_and_keeps_finished(monkeypatch: pytest.MonkeyPatch,
+                                                              tmp_path: Path) -> None:
+    import threading
+
+    from granflow.executors import run_local, run_command
+
+    s = _standin_sweep(monkeypatch, tmp_path, [0.1, 0.2, 0.3])
+    runner = str(write_standin_runner(tmp_path / "py"))
+    cmd = lambda f, o, n: [runner, *run_command(f, o, n)[1:]]  # noqa: E731
+    monkeypatch.setenv("STANDIN_DELAYS", json.dumps({"0000": 0.0, "0001": 30, "0002": 30}))
+
+    def interrupt_after_first() -> None:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and "end 0000" not in _log(tmp_path):
+            time.sleep(0.05)
+        time.sleep(0.3)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    t = threading.Thread(target=interrupt_after_first)
+    t.start()
+    t0 = time.monotonic()
+    assert run_local(s, s.todo(), jobs=3, command=cmd) is True
+    t.join()
+    assert time.monotonic() - t0 < 20  # the 30 s children were stopped, not waited for
+    assert s.statuses() == {0: "done", 1: "missing", 2: "missing"}
+    out = subprocess.run(["pgrep", "-f", str(tmp_path / "py")], capture_output=True, text=True)
+    assert out.stdout.strip() == "", "children survived the interrupt"
+    monkeypatch.setenv("STANDIN_DELAYS", "{}")
+    assert [p.tag for p in s.todo()] == ["0001", "0002"]
+    run_local(s, s.todo(), jobs=3, command=cmd)
+    assert _log(tmp_path).count("start 0000") == 1
+    assert len(s.collect()) == 3
