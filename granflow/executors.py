@@ -199,13 +199,20 @@ def render_array_script(sweep: "Sweep", tags: Sequence[str], index_file: Path, *
         partition=opts.partition,
         account=opts.account,
         extra=list(opts.extra),
-        log_pattern=str(sweep.dir / "logs" / "%A_%a.out"),
-        sweep_dir=str(sweep.dir),
+        log_pattern=str(sweep.dir.resolve() / "logs" / "%A_%a.out"),
+        sweep_dir=str(sweep.dir.resolve()),
         index_file=str(index_file),
         out_root=str(sweep.out_root.resolve()),
         python=python or sys.executable,
         tags=list(tags),
     )
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write via a temp file and os.replace (shared with granflow.sweep)."""
+    from .sweep import atomic_write_text as write
+
+    write(path, text)
 
 
 def write_array_script(sweep: "Sweep", todo: Sequence["Point"], *, np: int,
@@ -217,12 +224,8 @@ def write_array_script(sweep: "Sweep", todo: Sequence["Point"], *, np: int,
     body = "".join(t + "\n" for t in tags)
     index = slurm_dir / f"tasks-{hashlib.sha256(body.encode()).hexdigest()[:10]}.txt"
     if not index.exists():
-        from .sweep import atomic_write_text
-
         atomic_write_text(index, body)
     script = sweep.dir / "array.sh"
-    from .sweep import atomic_write_text
-
     atomic_write_text(script, render_array_script(sweep, tags, index.resolve(), np=np, python=python))
     script.chmod(0o755)
     return script, tags
@@ -308,10 +311,9 @@ def run_slurm(sweep: "Sweep", todo: Sequence["Point"], *, np: int = 1, dry_run: 
         script = sweep.dir / "array.sh"
         if not todo:
             print("nothing to submit", file=stream, flush=True)
-            job_ids = [str(j["job_id"]) for j in _read_jobs(sweep)] if skip else []
-            if follow and job_ids and not dry_run:
-                _follow(sweep, job_ids, poll_s, timeout_s, stream)
-            return SlurmResult(script=script, job_id=None, followed=True, tasks=[])
+            live = list(active_jobs([str(j["job_id"]) for j in _read_jobs(sweep)])) if skip else []
+            followed = not live or (follow and _follow(sweep, live, poll_s, timeout_s, stream))
+            return SlurmResult(script=script, job_id=None, followed=followed, tasks=[])
         script, tags = write_array_script(sweep, todo, np=np, python=python)
         if dry_run:
             print(f"wrote {script} ({len(tags)} array tasks); submit it by hand with:\n"
@@ -328,8 +330,6 @@ def run_slurm(sweep: "Sweep", todo: Sequence["Point"], *, np: int = 1, dry_run: 
         if not job_id.isdigit():
             raise GranflowError(f"sbatch gave no job id: {res.stdout.strip()!r}")
         jobs = _read_jobs(sweep) + [{"job_id": job_id, "tasks": tags, "submitted": time.time()}]
-        from .sweep import atomic_write_text
-
         atomic_write_text(_jobs_file(sweep), json.dumps(jobs, indent=1) + "\n")
         print(f"submitted job array {job_id} ({len(tags)} points); logs in {sweep.dir / 'logs'}",
               file=stream, flush=True)

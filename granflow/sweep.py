@@ -32,9 +32,9 @@ import copy
 import hashlib
 import itertools
 import json
-import math
 import os
 import re
+import shlex
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -214,9 +214,7 @@ def parse_sweep(data: dict[str, Any], source: Path) -> SweepSpec:
     repeats = data.get("repeats", 1)
     if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 10_000:
         raise SceneError(f"{where}: repeats: must be an integer from 1 to 10000, got {repeats!r}")
-    if repeats > 1:
-        if "run.seed" in grid or "run.seed" in zipped or any("run.seed" in p for p in points):
-            pass  # each swept seed is the base for its repeats
+    if repeats > 1:  # a swept run.seed is allowed: each value seeds its own repeats
         if isinstance(base.get("run"), dict) and base["run"].get("seeds") is not None:
             raise SceneError(f"{where}: repeats: the base scene fixes run.seeds, so repeats would "
                              "not change the engine's seeds; remove run.seeds")
@@ -446,8 +444,6 @@ def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
             out.update(flatten(v, f"{prefix}.{k}" if prefix else str(k)))
         return out
     if data is None or isinstance(data, (bool, int, float, str)):
-        if isinstance(data, float) and not math.isfinite(data):
-            return {prefix: data}
         return {prefix: data}
     return {prefix: json.dumps(data, default=str)}
 
@@ -537,7 +533,7 @@ def main(args: argparse.Namespace) -> int:
     if args.executor == "local":
         if args.dry_run:
             for p in todo:
-                print("  " + " ".join(executors.run_command(sweep.point_file(p), sweep.out_root, args.np)))
+                print("  " + shlex.join(executors.run_command(sweep.point_file(p), sweep.out_root, args.np)))
             return 0
         jobs = args.jobs or max(1, executors.cpu_count() // args.np)
         interrupted = executors.run_local(sweep, todo, jobs=jobs, np=args.np)
@@ -548,8 +544,13 @@ def main(args: argparse.Namespace) -> int:
     else:
         res = executors.run_slurm(sweep, todo, np=args.np, dry_run=args.dry_run,
                                   follow=not args.no_follow, poll_s=args.poll)
-        if args.dry_run or not res.followed:
+        if args.dry_run:
+            return 0
+        if not res.followed and args.no_follow:
+            print("jobs are queued; re-run this command to follow them and collect the table", flush=True)
             return 0
         table = sweep.collect()
         print(f"{sweep.summary()}; table: {len(table)} rows", flush=True)
+        if not res.followed:
+            return 130
     return 0 if all(s == "done" for s in sweep.statuses().values()) else 1

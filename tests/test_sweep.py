@@ -320,3 +320,58 @@ def test_local_pool_interrupt_stops_children_and_keeps_finished(monkeypatch: pyt
     run_local(s, s.todo(), jobs=3, command=cmd)
     assert _log(tmp_path).count("start 0000") == 1
     assert len(s.collect()) == 3
+
+
+# ---------------------------------------------------------------- CLI (no engine needed)
+
+def _cli(argv: list[str]) -> Any:
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="granflow")
+    sw.register(parser.add_subparsers(dest="command"))
+    return parser.parse_args(argv)
+
+
+def test_example_sweep_file_expands_to_valid_points(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    standin_modules(monkeypatch)
+    example = Path(__file__).resolve().parent.parent / "inputs" / "sweeps" / "example.yaml"
+    s = sw.build_sweep(sw.load_sweep(example), tmp_path)
+    assert len(s.points) == 8 and len({p.scene_id for p in s.points}) == 8
+    assert s.spec.slurm.max_concurrent == 4
+
+
+def test_cli_slurm_dry_run_writes_the_script_and_submits_nothing(monkeypatch: pytest.MonkeyPatch,
+                                                                tmp_path: Path, capsys: Any) -> None:
+    standin_modules(monkeypatch)
+    monkeypatch.setenv("PATH", str(tmp_path))  # no sbatch reachable: a submission would fail
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"base": BASE, "grid": {"material.friction": [0.2, 0.3, 0.4]},
+                                 "slurm": {"partition": "short", "max_concurrent": 2}}))
+    args = _cli(["sweep", str(f), "--executor", "slurm", "--dry-run", "--out", str(tmp_path / "out"), "--np", "2"])
+    # one point already complete: the array covers only the two missing ones
+    s = sw.build_sweep(sw.load_sweep(f), tmp_path / "out")
+    s.points[1].run_dir.mkdir(parents=True)
+    (s.points[1].run_dir / "manifest.json").write_text(json.dumps({"results": {"x": 1}}))
+    assert args.func(args) == 0
+    out = capsys.readouterr().out
+    script = s.dir / "array.sh"
+    assert f"sbatch {script}" in out
+    text = script.read_text()
+    assert "#SBATCH --array=0-1%2" in text and "#SBATCH --ntasks=2" in text
+    index = text.split("INDEX_FILE=", 1)[1].splitlines()[0]
+    assert Path(index).read_text() == "0000\n0002\n"
+    assert not (s.dir / "slurm" / "jobs.json").exists()
+
+
+def test_cli_rejects_bad_arguments(tmp_path: Path) -> None:
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"base": BASE, "gird": {}}))
+    args = _cli(["sweep", str(f), "--out", str(tmp_path)])
+    with pytest.raises(SceneError, match="unknown top-level key 'gird'"):
+        args.func(args)
+    args = _cli(["sweep", str(f), "--np", "0"])
+    with pytest.raises(SceneError, match="--np"):
+        args.func(args)
+    with pytest.raises(SceneError, match="cannot read"):
+        args = _cli(["sweep", str(tmp_path / "nope.yaml")])
+        args.func(args)
