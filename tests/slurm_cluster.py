@@ -118,7 +118,7 @@ class SlurmCluster:
         r = self.root
         lines = [
             "ClusterName=granflowtest",
-            f"SlurmctldHost={self.hostname}",
+            f"SlurmctldHost={self.hostname}(127.0.0.1)",  # no DNS needed for this host's name
             f"SlurmctldPort={_free_port()}",
             f"SlurmdPort={_free_port()}",
             "SlurmUser=root",
@@ -150,7 +150,7 @@ class SlurmCluster:
             "MinJobAge=600",
             "KillWait=5",
             "InactiveLimit=0",
-            f"NodeName={self.hostname} CPUs={nproc} RealMemory={mem} State=UNKNOWN",
+            f"NodeName={self.hostname} NodeAddr=127.0.0.1 CPUs={nproc} RealMemory={mem} State=UNKNOWN",
             f"PartitionName=debug Nodes={self.hostname} Default=YES MaxTime=INFINITE State=UP",
         ]
         self.conf.write_text("\n".join(lines) + "\n")
