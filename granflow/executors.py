@@ -15,6 +15,7 @@ import shlex
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -78,23 +79,31 @@ class _Progress:
         self.bar.close()
 
 
-def _stop_group(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
-    """SIGINT, then SIGTERM, then SIGKILL the child's whole process group."""
+def stop_groups(procs: Sequence[subprocess.Popen[bytes]], grace_s: float = 5.0) -> None:
+    """Stop each child's whole process group: SIGINT, then SIGTERM, then SIGKILL.
+
+    SIGINT comes first so that ``granflow run`` can stop its engine (which runs in
+    a session of its own) and leave its run directory marked incomplete.
+    """
     for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, grace_s), (signal.SIGKILL, 5.0)):
-        if proc.poll() is not None:
+        alive = [p for p in procs if p.poll() is None]
+        if not alive:
             break
+        for proc in alive:
+            try:
+                os.killpg(proc.pid, sig)
+            except (ProcessLookupError, PermissionError):
+                pass
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline and any(p.poll() is None for p in alive):
+            time.sleep(0.05)
+    for proc in procs:  # leftovers (e.g. MPI ranks) in a group whose leader is gone
         try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            break
-        try:
-            proc.wait(timeout=wait)
-        except subprocess.TimeoutExpired:
-            continue
-    try:  # leftovers (e.g. MPI ranks) in the group
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        if proc.poll() is None:
+            proc.wait()
 
 
 def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1,
@@ -113,7 +122,8 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
     running: dict[int, tuple["Point", subprocess.Popen[bytes]]] = {}
     finished = failed = 0
     progress = _Progress(len(queue))
-    old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    main_thread = threading.current_thread() is threading.main_thread()
+    old_term = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
     interrupted = False
     try:
         with sweep_lock(sweep):
@@ -128,7 +138,8 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
                                                 stdin=subprocess.DEVNULL, stdout=log,
                                                 stderr=subprocess.STDOUT, start_new_session=True)
                     except OSError as err:
-                        raise EngineNotFound(f"cannot start {sys.executable}: {err}") from None
+                        sweep.clear_status(p)
+                        raise EngineNotFound(f"cannot start a run for point {p.tag}: {err}") from None
                     finally:
                         log.close()
                     running[proc.pid] = (p, proc)
@@ -138,23 +149,26 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
                         continue
                     del running[pid]
                     finished += 1
-                    what = "done" if rc == 0 else "failed"
                     failed += rc != 0
+                    what = "done" if rc == 0 else "failed"
                     sweep.status_file(p, what).write_text(f"{time.time():.3f} exit {rc}\n")
                 progress.update(finished, len(running), failed)
                 if queue or running:
                     time.sleep(poll_s)
     except KeyboardInterrupt:
         interrupted = True
-        for p, proc in running.values():
-            _stop_group(proc)
-            sweep.clear_status(p)  # neither done nor failed: missing on the next run
-        running.clear()
     finally:
-        signal.signal(signal.SIGTERM, old_term)
-        for p, proc in running.values():  # an unexpected error: do not leave orphans
-            _stop_group(proc, grace_s=1.0)
-        progress.close()
+        old_int = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+        try:  # interrupted (or an unexpected error): stop the children, never leave orphans
+            stop_groups([proc for _, proc in running.values()], grace_s=5.0 if interrupted else 1.0)
+            for p, _ in running.values():
+                sweep.clear_status(p)  # neither done nor failed: missing on the next run
+            running.clear()
+            progress.close()
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGINT, old_int)
+                signal.signal(signal.SIGTERM, old_term)
     if interrupted:
         print(f"interrupted: stopped the running points; {finished} finished this time "
               "(re-run the same command to continue)", file=sys.stderr, flush=True)
