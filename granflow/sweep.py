@@ -413,7 +413,8 @@ class Sweep:
                 row[f"results.{k}" if k in row else k] = v
             row["run_dir"] = str(p.run_dir)
             rows.append(row)
-        table = pd.DataFrame(rows, columns=None if rows else ["point", "scene_id", *keys, "run_dir"])
+        table = _uniform_columns(pd.DataFrame(rows, columns=None if rows else
+                                              ["point", "scene_id", *keys, "run_dir"]))
         atomic_write_bytes(self.dir / "results.csv", table.to_csv(index=False).encode())
         with tempfile.NamedTemporaryFile(dir=self.dir, prefix=".results.", suffix=".parquet",
                                          delete=False) as fh:
@@ -434,6 +435,17 @@ class Sweep:
 def _spec_dict(spec: SweepSpec) -> dict[str, Any]:
     return {"name": spec.name, "base": spec.base, "grid": spec.grid, "zip": spec.zip,
             "points": spec.points, "repeats": spec.repeats}
+
+
+def _uniform_columns(table: "Any") -> "Any":
+    """Make each text/mixed column one type (Parquet needs it): mixed values become text."""
+    for col in table.columns:
+        if table[col].dtype != object:
+            continue
+        types = {type(v) for v in table[col] if v is not None and v == v}
+        if len(types) > 1:
+            table[col] = [None if v is None or v != v else str(v) for v in table[col]]
+    return table
 
 
 def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
