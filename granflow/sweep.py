@@ -232,6 +232,8 @@ def load_sweep(path: Path | str) -> SweepSpec:
     from .scene import load_yaml
 
     path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: no such sweep file")
     return parse_sweep(load_yaml(path), path)
 
 
@@ -505,6 +507,22 @@ def build_sweep(spec: SweepSpec, out_root: Path, source: Path | None = None) -> 
 
 # ---------------------------------------------------------------- CLI
 
+HELP_EPILOG = """\
+sweep file:
+  base: ../hopper.yaml            # scene mapping, or path relative to the sweep file
+  grid: {material.friction: [0.3, 0.5], geometry.orifice_diameter: [0.01, 0.012]}
+  zip: {material.restitution: [0.4, 0.9], material.density: [2500, 1100]}
+  points: [{particles.diameter: 0.003}]
+  repeats: 2                      # distinct run.seed values per combination
+  slurm: {partition: short, account: proj, time: "01:00:00", tasks: 4,
+          max_concurrent: 8, extra: ["#SBATCH --mem=4G"]}
+
+examples:
+  granflow sweep inputs/sweeps/example.yaml --jobs 2
+  granflow sweep inputs/sweeps/example.yaml --executor slurm --dry-run
+"""
+
+
 def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") -> argparse.ArgumentParser:
     """Add the ``sweep`` subcommand to the main CLI."""
     p = subparsers.add_parser(
@@ -512,19 +530,19 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
         description="Expand SWEEP.yaml into point scenes under OUT/sweeps/<name>-<hash>/, run the "
                     "points that are missing or failed, and collect every complete point into "
                     "results.csv and results.parquet. Re-running skips finished points.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        epilog=HELP_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("sweep_file", metavar="SWEEP.yaml", type=Path, help="the sweep file")
     p.add_argument("--executor", choices=("local", "slurm"), default="local",
-                   help="local: a bounded pool of 'granflow run' processes; slurm: one job array")
+                   help="local (default): a bounded pool of 'granflow run' processes; slurm: one job array")
     p.add_argument("--jobs", type=int, default=None,
                    help="local: runs side by side (default: cores // np)")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks per run (slurm: default for slurm.tasks)")
-    p.add_argument("--out", type=Path, default=Path("runs"), help="output root (run dirs and sweeps/)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1; slurm: unless slurm.tasks is set)")
+    p.add_argument("--out", type=Path, default=Path("runs"), help="output root holding run dirs and sweeps/ (default: runs)")
     p.add_argument("--dry-run", action="store_true",
                    help="write the point scenes (and for slurm the job script) but run nothing")
     p.add_argument("--no-follow", action="store_true",
                    help="slurm: submit and return; re-run the command later to collect")
-    p.add_argument("--poll", type=float, default=5.0, help="slurm: seconds between squeue polls")
+    p.add_argument("--poll", type=float, default=5.0, help="slurm: seconds between squeue polls (default 5)")
     p.set_defaults(func=main)
     return p
 

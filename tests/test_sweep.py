@@ -372,6 +372,66 @@ def test_cli_rejects_bad_arguments(tmp_path: Path) -> None:
     args = _cli(["sweep", str(f), "--np", "0"])
     with pytest.raises(SceneError, match="--np"):
         args.func(args)
-    with pytest.raises(SceneError, match="cannot read"):
+    with pytest.raises(SceneError, match="no such sweep file"):
         args = _cli(["sweep", str(tmp_path / "nope.yaml")])
         args.func(args)
+
+
+# ---------------------------------------------------------------- real runs: granflow run on LIGGGHTS
+
+TINY = Path(__file__).resolve().parent / "scenes" / "tiny_hopper.yaml"
+
+
+def _granflow(*argv: str, **kw: Any) -> subprocess.Popen[str]:
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    return subprocess.Popen([sys.executable, "-m", "granflow", *argv], env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, **kw)
+
+
+def tiny_sweep_file(tmp_path: Path, values: list[float], **extra: Any) -> Path:
+    """A sweep over the tiny hopper's sliding friction (cheap: same particle count and timestep)."""
+    assert TINY.exists(), f"{TINY} is missing (the tiny LIGGGHTS scene the real sweep tests run)"
+    f = tmp_path / "tiny-sweep.yaml"
+    f.write_text(yaml.safe_dump({"name": "tiny", "base": str(TINY),
+                                 "grid": {"material.friction": values}, **extra}))
+    return f
+
+
+def test_local_sweep_interrupted_and_resumed(tmp_path: Path) -> None:
+    """Real 'granflow sweep': SIGINT after the first point, re-run runs only the rest."""
+    from granflow.rundir import is_complete
+
+    f = tiny_sweep_file(tmp_path, [0.3, 0.45, 0.6])
+    out = tmp_path / "runs"
+    proc = _granflow("sweep", str(f), "--out", str(out), "--jobs", "2", start_new_session=True)
+    s = sw.build_sweep(sw.load_sweep(f), out)
+    deadline = time.monotonic() + 150
+    while time.monotonic() < deadline and proc.poll() is None:
+        if any(is_complete(p.run_dir) for p in s.points):
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, f"the sweep ended before it could be interrupted:\n{proc.communicate()[0]}"
+    os.killpg(proc.pid, signal.SIGINT)
+    first_out = proc.communicate(timeout=60)[0]
+    assert proc.returncode == 130, first_out
+    done_first = {p.index for p in s.points if is_complete(p.run_dir)}
+    assert 1 <= len(done_first) < 3, first_out
+    stamps = {i: (s.points[i].run_dir / "manifest.json").stat().st_mtime_ns for i in done_first}
+    assert len(sw.Sweep.collect(s)) == len(done_first)  # the table lists only complete points
+
+    again = _granflow("sweep", str(f), "--out", str(out), "--jobs", "2")
+    second_out = again.communicate(timeout=240)[0]
+    assert again.returncode == 0, second_out
+    assert f"{3 - len(done_first)} to run" in second_out
+    assert "3 done, 0 failed, 0 missing" in second_out
+    for i, ns in stamps.items():  # finished points were not run again
+        assert (s.points[i].run_dir / "manifest.json").stat().st_mtime_ns == ns
+    import pandas as pd
+
+    table = pd.read_csv(s.dir / "results.csv")
+    assert sorted(table["material.friction"]) == [0.3, 0.45, 0.6]
+    assert list(table["scene_id"]) == [p.scene_id for p in s.points]
+    assert len(table.columns) > 4  # results came along with the swept keys
+    assert pd.read_parquet(s.dir / "results.parquet").shape == table.shape
+    third = _granflow("sweep", str(f), "--out", str(out))
+    assert "0 to run" in third.communicate(timeout=60)[0] and third.returncode == 0
