@@ -1,0 +1,183 @@
+"""The ``granflow`` command line. Errors become one line on stderr and a non-zero exit."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+from . import __version__
+from .errors import GranflowError
+
+EPILOG = """\
+Units are SI throughout (m, kg, s, Pa). A scene is a YAML file (see inputs/ and the README).
+Run directories are named <kind>-<scene hash> under --out; a complete one is reused.
+"""
+
+
+def _load(args: argparse.Namespace):
+    from .scene import load_scene, load_yaml, scene_from_dict
+
+    if getattr(args, "engine", None):
+        data = load_yaml(Path(args.scene))
+        data["engine"] = args.engine
+        return scene_from_dict(data, Path(args.scene).parent, source=str(args.scene))
+    return load_scene(args.scene)
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .plan import make_plan
+
+    scene = _load(args)
+    plan = make_plan(scene)
+    print(f"{args.scene}: OK  {scene.geometry.kind} on {scene.engine}, scene {scene.scene_id()}, "
+          f"{plan.n_particles} particles, dt = {plan.dt:.3g} s ({plan.timestep_fraction:.0%} of the "
+          f"Rayleigh time {plan.dt_rayleigh:.3g} s)")
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from .pipeline import render
+
+    scene = _load(args)
+    r = render(scene, Path(args.output))
+    print(f"wrote {r.deck} and {len(r.meshes)} meshes ({r.plan.n_particles} particles, dt = {r.plan.dt:.3g} s)")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .pipeline import run_scene
+    from .results import headline
+
+    scene = _load(args)
+    res = run_scene(scene, Path(args.out), np=args.np, progress=not args.quiet and sys.stderr.isatty(),
+                    timeout=args.time_limit)
+    if args.json:
+        print(json.dumps({"run_dir": str(res.run_dir), "reused": res.reused, "results": res.results}, indent=2))
+    else:
+        how = "reused" if res.reused else f"ran in {res.manifest['wall_time_s']:.1f} s"
+        print(f"{scene.name}: {headline(res.results)}  [{res.run_dir}, {how}]")
+    return 0
+
+
+def cmd_engines(args: argparse.Namespace) -> int:
+    rows = []
+    from .engines import liggghts
+
+    try:
+        rows.append(liggghts.find_liggghts())
+    except GranflowError as e:
+        rows.append({"engine": "liggghts", "error": str(e)})
+    try:
+        from .engines import lammps
+
+        rows.append(lammps.find_lammps())
+    except (ImportError, GranflowError) as e:
+        rows.append({"engine": "lammps", "error": str(e)})
+    if args.json:
+        print(json.dumps(rows, indent=2, default=str))
+    else:
+        for r in rows:
+            if "error" in r:
+                print(f"{r['engine']:9s} not available: {r['error']}")
+            else:
+                extra = {k: v for k, v in r.items() if k not in ("engine", "version")}
+                print(f"{r['engine']:9s} {r.get('version', '?')}")
+                for k, v in extra.items():
+                    print(f"{'':9s}   {k}: {v}")
+    return 0
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from . import rundir
+
+    bad = 0
+    for d in args.runs:
+        problems = rundir.verify(Path(d))
+        if problems:
+            bad += 1
+            for p in problems:
+                print(f"FAIL {p}")
+        else:
+            print(f"ok   {d}")
+    return 1 if bad else 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="granflow",
+        description="Granular-flow experiments on LIGGGHTS and LAMMPS: YAML scene -> deck -> run -> analysis.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"granflow {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    def scene_cmd(name: str, help_: str) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help_, description=help_)
+        sp.add_argument("scene", help="scene file (YAML)")
+        sp.add_argument("--engine", choices=["liggghts", "lammps"], help="override the scene's engine")
+        return sp
+
+    sp = scene_cmd("check", "validate a scene and print its derived numbers (nothing is run)")
+    sp.set_defaults(func=cmd_check)
+
+    sp = scene_cmd("render", "write the deck and meshes of a scene into a folder without running it")
+    sp.add_argument("-o", "--output", required=True, help="folder to write into")
+    sp.set_defaults(func=cmd_render)
+
+    sp = scene_cmd("run", "run a scene into its run directory (reused when already complete)")
+    sp.add_argument("--out", default="runs", help="folder holding run directories (default: runs)")
+    sp.add_argument("--np", type=int, default=1, help="MPI ranks for the engine (default 1)")
+    sp.add_argument("--time-limit", type=float, default=None, metavar="S",
+                    help="stop the engine after S seconds of wall time (the run is marked failed)")
+    sp.add_argument("--json", action="store_true", help="print the results as JSON")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    sp.set_defaults(func=cmd_run)
+
+    sp = sub.add_parser("engines", help="list the engines found, their versions and MPI")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_engines)
+
+    sp = sub.add_parser("verify", help="check run directories: complete, and outputs unchanged since the run")
+    sp.add_argument("runs", nargs="+", help="run directories")
+    sp.set_defaults(func=cmd_verify)
+
+    for mod in ("cli_analysis", "sweep"):
+        try:
+            m = __import__(f"granflow.{mod}", fromlist=["register"])
+        except ImportError:
+            continue
+        m.register(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = _show_warning
+        try:
+            return int(args.func(args) or 0)
+        except GranflowError as e:
+            print(f"granflow: error: {_one_line(str(e))}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            print("granflow: interrupted; finished results are kept, the unfinished run will be redone",
+                  file=sys.stderr)
+            return 130
+        except (OSError, ValueError) as e:
+            print(f"granflow: error: {_one_line(str(e))}", file=sys.stderr)
+            return 1
+
+
+def _one_line(s: str) -> str:
+    return " ".join(s.split())
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"granflow: warning: {_one_line(str(message))}", file=sys.stderr)

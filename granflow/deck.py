@@ -1,0 +1,186 @@
+"""Render engine decks from ``templates/`` with Jinja2 (StrictUndefined).
+
+``deck_context`` turns a scene and its plan into the template variables;
+``render_deck`` renders the template for the scene's engine and geometry.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from . import paths
+from .errors import RenderError
+from .physics import next_prime_seed
+from .plan import Plan, make_plan
+from .scene import Hopper, Scene
+
+TEMPLATE_SUFFIX = {"liggghts": "liggghts", "lammps": "lmp"}
+
+
+def fmt(x: float) -> str:
+    """A number as the deck writes it: shortest repr that round-trips (no locale, no padding)."""
+    if isinstance(x, bool):
+        raise TypeError("booleans do not belong in a deck")
+    if isinstance(x, int):
+        return str(x)
+    return repr(float(x))
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(paths.templates_dir())),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+    env.filters["num"] = fmt
+    return env
+
+
+def _matrix(pp: float, pw: float, n_types: int, cap: float | None = None) -> list[str]:
+    """Symmetric per-type-pair matrix, row-major: particle-particle, particle-wall, (particle-cap)."""
+    m = [[pw] * n_types for _ in range(n_types)]
+    m[0][0] = pp
+    if n_types == 3 and cap is not None:
+        m[0][2] = m[2][0] = cap
+    return [fmt(v) for row in m for v in row]
+
+
+def _prime_run(start: int, count: int) -> list[int]:
+    """``count`` consecutive primes from ``start`` (LIGGGHTS needs primes > 10000)."""
+    out = [next_prime_seed(start)]
+    while len(out) < count:
+        out.append(next_prime_seed(out[-1] + 1))
+    return out
+
+
+def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, str] | None = None) -> dict[str, Any]:
+    """Template variables; every number is from the scene or its plan."""
+    plan = plan or make_plan(scene)
+    mat, parts, geo = scene.material, scene.particles, scene.geometry
+    frictionless_caps = not isinstance(geo, Hopper) and geo.end_walls == "frictionless"
+    n_types = 3 if frictionless_caps else 2
+    rolling_on = mat.rolling_friction > 0 or (mat.wall.rolling_friction or 0) > 0
+    rolling_model = (mat.rolling_model or ("cdt" if scene.engine == "liggghts" else "sds")) if rolling_on else None
+    seeds = list(plan.seeds)
+    classes = []
+    mass_fr = parts.mass_fractions()
+    num_fr = parts.number_fractions()
+    seed = seeds[0]
+    for i, c in enumerate(parts.classes):
+        if i > 0:
+            seed = next_prime_seed(seed + 2)
+        classes.append({"radius": fmt(c.diameter / 2), "diameter": fmt(c.diameter),
+                        "fraction": fmt(mass_fr[i]), "number_fraction": fmt(num_fr[i]), "seed": seed})
+    ctx: dict[str, Any] = {
+        "name": scene.name,
+        "scene_id": scene.scene_id(),
+        "engine": scene.engine,
+        "kind": geo.kind,
+        "box": [fmt(v) for v in plan.box],
+        "periodic_axis": plan.periodic_axis,
+        "n_types": n_types,
+        "skin": fmt(plan.skin),
+        "dt": fmt(plan.dt),
+        "g": fmt(plan.g),
+        "warn_rayleigh": fmt(0.2),
+        "thermo_every": plan.thermo_every,
+        "E_types": [fmt(mat.youngs_modulus)] * n_types,
+        "nu_types": [fmt(mat.poisson_ratio)] * n_types,
+        "youngs_modulus": fmt(mat.youngs_modulus),
+        # LIGGGHTS refuses E < 5e6 Pa or E > 1e9 Pa in SI units unless told so
+        "soft_particles": mat.youngs_modulus < 5e6,
+        "hard_particles": mat.youngs_modulus > 1e9,
+        "poisson_ratio": fmt(mat.poisson_ratio),
+        "restitution": _matrix(mat.restitution, mat.wall_value("restitution"), n_types, mat.wall_value("restitution")),
+        "friction": _matrix(mat.friction, mat.wall_value("friction"), n_types, 0.0),
+        "rolling_model": rolling_model,
+        "rolling": _matrix(mat.rolling_friction, mat.wall_value("rolling_friction"), n_types, 0.0),
+        "rolling_damping": (_matrix(mat.rolling_damping, mat.rolling_damping, n_types, mat.rolling_damping)
+                            if rolling_model == "epsd" and mat.rolling_damping is not None else None),
+        "twisting_friction": fmt(mat.twisting_friction),
+        "twisting_on": mat.twisting_friction > 0 or (mat.wall.twisting_friction or 0) > 0,
+        "material": mat.model_dump(),
+        "density": fmt(mat.density),
+        "classes": classes,
+        "seeds": seeds,
+        "fill_seeds": _prime_run(seeds[2], plan.fill_max_chunks),
+        "n_particles": plan.n_particles,
+        "fill_chunk": plan.fill_chunk,
+        "fill_max_chunks": plan.fill_max_chunks,
+        "settle_chunk": plan.settle_chunk,
+        "settle_min_chunks": plan.settle_min_chunks,
+        "settle_max_chunks": plan.settle_max_chunks,
+        "ke_threshold": fmt(plan.ke_threshold),
+        "dump_every": plan.dump_every,
+        "dump_columns": list(scene.run.dump.columns),
+        "meshes": dict(mesh_files or {}),
+    }
+    if isinstance(geo, Hopper):
+        ctx.update({
+            "silo_radius": fmt(geo.silo_diameter / 2),
+            "orifice_radius": fmt(geo.orifice_diameter / 2),
+            "bottom": geo.bottom,
+            "cone_height": fmt(geo.cone_height),
+            "insert_radius": fmt(plan.insert_radius),
+            "insert_zlo": fmt(plan.insert_zlo),
+            "insert_zhi": fmt(plan.insert_zhi),
+            "silo_top": fmt(plan.silo_top),
+            "outlet_z": fmt(plan.outlet_z),
+            "record_every": plan.record_every,
+            "discharge_chunk": plan.discharge_chunk,
+            "discharge_max_chunks": plan.discharge_max_chunks,
+            "discharge_end_count": plan.discharge_end_count,
+        })
+    else:
+        d = parts.d_max
+        half = geo.length / 2
+        ins_half = half if plan.periodic_axis else half - 0.03 * d
+        ctx.update({
+            "drum_radius": fmt(geo.radius),
+            "drum_length": fmt(geo.length),
+            "end_walls": geo.end_walls,
+            "cap_type": 3 if frictionless_caps else 2,
+            "insert_radius": fmt(geo.radius - 0.03 * d),
+            "insert_ylo": fmt(-ins_half),
+            "insert_yhi": fmt(ins_half),
+            "omega": fmt(plan.omega),
+            "period": fmt(plan.period),
+            "froude": fmt(plan.froude),
+            "spinup_steps": plan.spinup_steps,
+            "rotate_steps": plan.rotate_steps,
+        })
+    return ctx
+
+
+def template_name(scene: Scene) -> str:
+    return f"{scene.engine}/{scene.geometry.kind}.{TEMPLATE_SUFFIX[scene.engine]}.j2"
+
+
+def render_deck(scene: Scene, context: dict[str, Any]) -> str:
+    """Render the deck text for the scene's engine and geometry."""
+    try:
+        tpl = _environment().get_template(template_name(scene))
+    except jinja2.TemplateNotFound as e:
+        raise RenderError(f"no {scene.engine} template for a {scene.geometry.kind} "
+                          f"(looked for templates/{e.name})") from None
+    try:
+        text = tpl.render(**context)
+    except jinja2.UndefinedError as e:
+        raise RenderError(f"template {template_name(scene)}: {e.message}") from None
+    # Collapse runs of blank lines left by skipped blocks.
+    out, blank = [], False
+    for line in text.splitlines():
+        if line.strip() == "":
+            if blank:
+                continue
+            blank = True
+        else:
+            blank = False
+        out.append(line.rstrip())
+    return "\n".join(out).strip() + "\n"

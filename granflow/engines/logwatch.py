@@ -1,0 +1,92 @@
+"""Follow a LIGGGHTS/LAMMPS log while the engine writes it: thermo rows, phases, errors, warnings."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass
+class LogState:
+    """What has been read of a log so far."""
+
+    step: int = 0
+    phase: str = ""
+    columns: list[str] = field(default_factory=list)
+    last_row: dict[str, float] = field(default_factory=dict)
+    errors: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    fail: list[str] = field(default_factory=list)
+    done: bool = False
+    version: str = ""
+
+
+class LogFollower:
+    """Incrementally parse a growing log file (reads only new complete lines)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.offset = 0
+        self.state = LogState()
+        self._partial = b""
+
+    def poll(self) -> LogState:
+        try:
+            with open(self.path, "rb") as fh:
+                fh.seek(self.offset)
+                chunk = fh.read()
+        except FileNotFoundError:
+            return self.state
+        self.offset += len(chunk)
+        data = self._partial + chunk
+        lines = data.split(b"\n")
+        self._partial = lines.pop()
+        for raw in lines:
+            self._line(raw.decode("utf-8", "replace").rstrip())
+        return self.state
+
+    def _line(self, line: str) -> None:
+        s = self.state
+        if not line:
+            return
+        if line.startswith(("LIGGGHTS (Version", "LAMMPS (")) and not s.version:
+            s.version = line.strip()
+            return
+        if line.startswith("ERROR"):
+            s.errors.append(line.strip())
+            return
+        if line.startswith("WARNING"):
+            if line.strip() not in s.warnings:
+                s.warnings.append(line.strip())
+            return
+        if line.startswith("GRANFLOW PHASE "):
+            s.phase = line.split(None, 2)[2]
+            return
+        if line.startswith("GRANFLOW-FAIL"):
+            s.fail.append(line[len("GRANFLOW-FAIL"):].strip())
+            return
+        if line.startswith("GRANFLOW DONE"):
+            s.done = True
+            return
+        tok = line.split()
+        if tok[0] == "Step":
+            s.columns = tok
+            return
+        if s.columns and len(tok) == len(s.columns) and _is_int(tok[0]):
+            try:
+                s.last_row = {c: float(v) for c, v in zip(s.columns, tok)}
+            except ValueError:
+                return
+            s.step = int(tok[0])
+        elif line.startswith("Loop time"):
+            s.columns = []
+
+
+def _is_int(t: str) -> bool:
+    return t.isdigit()
+
+
+def nonfinite(row: dict[str, float]) -> list[str]:
+    """Thermo columns holding NaN or infinity."""
+    return [k for k, v in row.items() if not math.isfinite(v)]

@@ -1,0 +1,160 @@
+"""Wall meshes (STL, metres) for the hopper and the drum, made with numpy and meshio.
+
+Pure builders return (points, triangles); ``write_stl`` writes one; ``build_meshes``
+makes the set a scene needs, cached under ``meshes/cache/`` by their parameters.
+Normals point into the vessel (towards the particles).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import shutil
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from .errors import RenderError
+from .scene import Hopper, Scene, Tumbler
+
+Mesh = tuple[np.ndarray, np.ndarray]  # points (n, 3) [m], triangles (m, 3) int
+
+
+def segments_for(radius: float, d: float, tol: float = 0.02) -> int:
+    """Polygon segments so the chord sagitta stays below ``tol`` particle diameters (>= 48)."""
+    sag = min(tol * d / radius, 1.0)
+    return max(48, int(math.ceil(math.pi / math.acos(1.0 - sag))))
+
+
+def _ring(r: float, n: int) -> np.ndarray:
+    t = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    return np.column_stack([r * np.cos(t), r * np.sin(t)])
+
+
+def annulus(r_in: float, r_out: float, z: float, n: int) -> Mesh:
+    """Flat ring in the plane z, normal +z."""
+    inner, outer = _ring(r_in, n), _ring(r_out, n)
+    pts = np.vstack([np.column_stack([inner, np.full(n, z)]), np.column_stack([outer, np.full(n, z)])])
+    tris = []
+    for i in range(n):
+        j = (i + 1) % n
+        tris += [(i, n + i, n + j), (i, n + j, j)]
+    return pts, np.array(tris, dtype=np.int64)
+
+
+def disc(r: float, z: float, n: int) -> Mesh:
+    """Flat disc in the plane z, normal +z."""
+    rim = _ring(r, n)
+    pts = np.vstack([[0.0, 0.0, z], np.column_stack([rim, np.full(n, z)])])
+    tris = [(0, 1 + i, 1 + (i + 1) % n) for i in range(n)]
+    return pts, np.array(tris, dtype=np.int64)
+
+
+def frustum(r_bottom: float, r_top: float, z_bottom: float, z_top: float, n: int) -> Mesh:
+    """Conical surface between two rings, normal pointing inwards/up (into the hopper)."""
+    lo, hi = _ring(r_bottom, n), _ring(r_top, n)
+    pts = np.vstack([np.column_stack([lo, np.full(n, z_bottom)]), np.column_stack([hi, np.full(n, z_top)])])
+    tris = []
+    for i in range(n):
+        j = (i + 1) % n
+        tris += [(i, j, n + j), (i, n + j, n + i)]
+    return pts, np.array(tris, dtype=np.int64)
+
+
+def cylinder_y(r: float, y0: float, y1: float, n: int, n_axial: int = 1) -> Mesh:
+    """Cylindrical shell about the y axis from y0 to y1, normals inwards."""
+    t = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    ys = np.linspace(y0, y1, n_axial + 1)
+    pts = np.array([[r * math.cos(a), y, r * math.sin(a)] for y in ys for a in t])
+    tris = []
+    for k in range(n_axial):
+        for i in range(n):
+            j = (i + 1) % n
+            a, b, c, d = k * n + i, k * n + j, (k + 1) * n + j, (k + 1) * n + i
+            tris += [(a, c, b), (a, d, c)]
+    return pts, np.array(tris, dtype=np.int64)
+
+
+def disc_y(r: float, y: float, n: int, normal_sign: float) -> Mesh:
+    """Disc in the plane y = const, normal along +y (normal_sign > 0) or -y."""
+    t = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    pts = np.vstack([[0.0, y, 0.0], np.column_stack([r * np.cos(t), np.full(n, y), r * np.sin(t)])])
+    tris = np.array([(0, 1 + i, 1 + (i + 1) % n) for i in range(n)], dtype=np.int64)
+    if normal_sign > 0:
+        tris = tris[:, [0, 2, 1]]
+    return pts, tris
+
+
+def normals(mesh: Mesh) -> np.ndarray:
+    """Unit normals of the triangles (right-hand rule)."""
+    p, t = mesh
+    n = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def write_stl(mesh: Mesh, path: Path) -> None:
+    """Write an ASCII STL (LIGGGHTS reads ASCII STL)."""
+    pts, tris = mesh
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.stl")
+    meshio.write(tmp, meshio.Mesh(pts, [("triangle", tris)]), file_format="stl", binary=False)
+    tmp.replace(path)
+
+
+def scene_meshes(scene: Scene) -> dict[str, Mesh]:
+    """The meshes a scene's deck refers to, by name (without '.stl')."""
+    geo, d = scene.geometry, scene.particles.d_max
+    if isinstance(geo, Hopper):
+        rs, ro = geo.silo_diameter / 2, geo.orifice_diameter / 2
+        n = segments_for(rs, d)
+        out: dict[str, Mesh] = {}
+        if geo.bottom == "flat":
+            out["bottom"] = annulus(ro, rs, 0.0, n)
+        else:
+            out["bottom"] = frustum(ro, rs, 0.0, geo.cone_height, n)
+        out["plug"] = disc(ro * 1.02, 0.0, segments_for(ro, d))
+        out["outlet"] = disc(rs, -2.0 * d, n)
+        return out
+    assert isinstance(geo, Tumbler)
+    r, half = geo.radius, geo.length / 2
+    n = segments_for(r, d)
+    n_axial = max(1, int(math.ceil(geo.length / (4 * d))))
+    out = {"shell": cylinder_y(r, -half, half, n, n_axial)}
+    if geo.end_walls != "periodic":
+        out["cap_front"] = disc_y(r * 1.001, -half, n, +1.0)
+        out["cap_back"] = disc_y(r * 1.001, half, n, -1.0)
+    return out
+
+
+def mesh_key(name: str, mesh: Mesh) -> str:
+    """Content hash of a mesh (its coordinates rounded to 1e-12 m)."""
+    pts, tris = mesh
+    h = hashlib.sha256()
+    h.update(name.encode())
+    h.update(np.round(pts, 12).tobytes())
+    h.update(tris.tobytes())
+    return h.hexdigest()[:12]
+
+
+def build_meshes(scene: Scene, dest: Path, cache: Path | None = None) -> dict[str, Path]:
+    """Write the scene's meshes into ``dest`` (via the cache when given); returns name -> path."""
+    dest.mkdir(parents=True, exist_ok=True)
+    paths: dict[str, Path] = {}
+    for name, mesh in scene_meshes(scene).items():
+        bad = np.linalg.norm(np.cross(mesh[0][mesh[1][:, 1]] - mesh[0][mesh[1][:, 0]],
+                                      mesh[0][mesh[1][:, 2]] - mesh[0][mesh[1][:, 0]]), axis=1)
+        if np.any(bad <= 0):
+            raise RenderError(f"mesh '{name}' has degenerate triangles (check the geometry sizes)")
+        target = dest / f"{name}.stl"
+        if cache is not None:
+            cached = cache / f"{name}-{mesh_key(name, mesh)}.stl"
+            if not cached.exists():
+                write_stl(mesh, cached)
+            shutil.copyfile(cached, target)
+        else:
+            write_stl(mesh, target)
+        paths[name] = target
+    (dest / "meshes.json").write_text(json.dumps({k: v.name for k, v in paths.items()}, indent=1))
+    return paths

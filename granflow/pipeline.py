@@ -1,0 +1,159 @@
+"""Scene -> run directory: render (meshes, deck), run the engine, analyse, write the manifest last."""
+
+from __future__ import annotations
+
+import json
+import platform
+import socket
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from . import __version__, geometry, paths, results, rundir
+from .deck import deck_context, render_deck
+from .errors import GranflowError
+from .plan import Plan, make_plan
+from .scene import Scene
+
+DECK_NAME = {"liggghts": "in.liggghts", "lammps": "in.lammps"}
+LOG_NAME = {"liggghts": "log.liggghts", "lammps": "log.lammps"}
+
+
+@dataclass
+class Rendered:
+    directory: Path
+    deck: Path
+    plan: Plan
+    meshes: dict[str, Path]
+
+
+@dataclass
+class RunResult:
+    run_dir: Path
+    results: dict[str, Any]
+    reused: bool
+    manifest: dict[str, Any]
+
+
+def run_dir_for(scene: Scene, out_root: Path) -> Path:
+    """Content-addressed run directory of a scene: ``<out_root>/<kind>-<scene_id>``."""
+    return Path(out_root) / rundir.run_dir_name(scene.geometry.kind, scene.scene_id())
+
+
+def render(scene: Scene, dest: Path) -> Rendered:
+    """Write scene, plan, meshes and deck into ``dest`` (no engine is run)."""
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    plan = make_plan(scene)
+    scene_data = scene.model_dump(mode="json")
+    (dest / "scene.yaml").write_text(yaml.safe_dump(scene_data, sort_keys=False))
+    rundir.atomic_write_json(dest / rundir.SCENE_JSON, {"scene_id": scene.scene_id(), "canonical": scene.canonical()})
+    rundir.atomic_write_json(dest / "plan.json", plan.as_dict())
+    meshes = geometry.build_meshes(scene, dest / "meshes", cache=paths.mesh_cache_dir())
+    ctx = deck_context(scene, plan, {k: f"meshes/{p.name}" for k, p in meshes.items()})
+    deck = dest / DECK_NAME[scene.engine]
+    deck.write_text(render_deck(scene, ctx))
+    if not isinstance(scene.geometry, type(None)) and scene.geometry.kind == "tumbler":
+        (dest / "dump").mkdir(exist_ok=True)
+    return Rendered(dest, deck, plan, meshes)
+
+
+def _engine(scene: Scene):
+    if scene.engine == "liggghts":
+        from .engines import liggghts
+
+        return liggghts
+    from .engines import lammps  # noqa: F401  (issue 4)
+
+    return lammps
+
+
+def _max_steps(plan: Plan, scene: Scene) -> int:
+    base = plan.fill_chunk * plan.fill_max_chunks + plan.settle_chunk * plan.settle_max_chunks
+    if scene.geometry.kind == "hopper":
+        return base + plan.discharge_chunk * plan.discharge_max_chunks
+    return base + plan.spinup_steps + plan.rotate_steps
+
+
+def check_existing(scene: Scene, run_dir: Path) -> None:
+    """Refuse a run directory whose recorded scene is not this scene."""
+    sj = run_dir / rundir.SCENE_JSON
+    if not sj.exists():
+        return
+    try:
+        recorded = json.loads(sj.read_text())
+    except (OSError, json.JSONDecodeError):
+        return  # unreadable leftovers of an interrupted render: redone
+    if recorded.get("canonical") != scene.canonical():
+        raise GranflowError(f"{run_dir}: holds a different scene than {scene.scene_id()} "
+                            "(edited by hand?); move it away before running")
+
+
+def _mark_failed(run_dir: Path, e: BaseException, started: float) -> None:
+    """Record why a run failed; no manifest is written, so it never counts as complete."""
+    rundir.atomic_write_json(run_dir / rundir.FAILED, {
+        "status": "failed", "error": str(e) or type(e).__name__, "type": type(e).__name__,
+        "exit_status": getattr(e, "exit_status", None), "log_tail": getattr(e, "log_tail", ""),
+        "started": started, "ended": time.time()})
+
+
+def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = True,
+              timeout: float | None = None) -> RunResult:
+    """Run a scene into its run directory, reusing a complete run of the same scene."""
+    run_dir = run_dir_for(scene, out_root)
+    with rundir.locked(run_dir):
+        check_existing(scene, run_dir)
+        manifest = rundir.read_manifest(run_dir) if rundir.is_complete(run_dir) else None
+        if manifest is not None:
+            problems = rundir.verify(run_dir)
+            if problems:
+                raise GranflowError(problems[0] + "; move the run directory away to redo it")
+            return RunResult(run_dir, rundir.read_results(run_dir), True, manifest)
+        rundir.clear_incomplete(run_dir)
+        rendered = render(scene, run_dir)
+        engine = _engine(scene)
+        started = time.time()
+        try:
+            er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
+                                 total_steps=_max_steps(rendered.plan, scene), progress=progress,
+                                 timeout=timeout)
+            (run_dir / "engine.txt").write_text(er.version + "\n")
+            t_an = time.monotonic()
+            res = results.analyse(scene, rendered.plan, run_dir)
+            analysis_s = time.monotonic() - t_an
+        except (GranflowError, KeyboardInterrupt) as e:
+            _mark_failed(run_dir, e, started)
+            raise
+        rundir.atomic_write_json(run_dir / rundir.RESULTS, res)
+        outputs = results.output_files(scene, run_dir)
+        manifest = {
+            "status": "complete",
+            "scene_id": scene.scene_id(),
+            "name": scene.name,
+            "kind": scene.geometry.kind,
+            "engine": scene.engine,
+            "engine_version": er.version,
+            "command": er.command,
+            "np": np,
+            "exit_status": er.exit_status,
+            "wall_time_s": er.wall_time_s,
+            "analysis_time_s": analysis_s,
+            "steps": er.steps,
+            "engine_warnings": er.warnings,
+            "started": started,
+            "ended": time.time(),
+            "granflow_version": __version__,
+            "python": sys.version.split()[0],
+            "host": socket.gethostname(),
+            "platform": platform.platform(),
+            "deck_sha256": rundir.sha256_file(rendered.deck),
+            "checksums": rundir.checksums(run_dir, [rendered.deck.name, rundir.RESULTS, "scene.yaml",
+                                                    rundir.SCENE_JSON] + outputs),
+            "results": res,
+        }
+        rundir.atomic_write_json(run_dir / rundir.MANIFEST, manifest)
+        return RunResult(run_dir, res, False, manifest)

@@ -1,0 +1,151 @@
+"""Run directories: layout, the lock, atomic writes, and the manifest written last.
+
+A run directory is complete only when ``manifest.json`` exists, says
+``"status": "complete"`` and its recorded checksums match the files.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator
+
+from .errors import RunDirError
+
+MANIFEST = "manifest.json"
+RESULTS = "results.json"
+FAILED = "failed.json"
+LOCK = ".lock"
+SCENE_JSON = "scene.json"
+
+
+def run_dir_name(kind: str, scene_id: str) -> str:
+    return f"{kind}-{scene_id}"
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write via a temporary file, fsync, rename: readers see the old file or the new one."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    try:
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
+
+
+def atomic_write_json(path: Path, data: Any) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def checksums(run_dir: Path, names: list[str]) -> dict[str, str]:
+    """sha256 of each named file (relative to the run directory)."""
+    return {n: sha256_file(run_dir / n) for n in sorted(names)}
+
+
+def read_manifest(run_dir: Path) -> dict[str, Any] | None:
+    p = Path(run_dir) / MANIFEST
+    if not p.exists():
+        return None
+    try:
+        data = json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise RunDirError(f"{p}: manifest is unreadable ({e}); remove the run directory to redo it") from None
+    if not isinstance(data, dict):
+        raise RunDirError(f"{p}: manifest is not a JSON object")
+    return data
+
+
+def is_complete(run_dir: Path) -> bool:
+    """True when the manifest says complete (checksums are checked by ``verify``)."""
+    try:
+        m = read_manifest(run_dir)
+    except RunDirError:
+        return False
+    return bool(m) and m.get("status") == "complete"
+
+
+def read_results(run_dir: Path) -> dict[str, Any]:
+    """The results of a complete run."""
+    if not is_complete(run_dir):
+        raise RunDirError(f"{run_dir}: run is not complete (no valid {MANIFEST})")
+    return json.loads((Path(run_dir) / RESULTS).read_text())
+
+
+def verify(run_dir: Path) -> list[str]:
+    """Problems found in a run directory ([] when it is complete and intact)."""
+    run_dir = Path(run_dir)
+    try:
+        m = read_manifest(run_dir)
+    except RunDirError as e:
+        return [str(e)]
+    if m is None:
+        if (run_dir / FAILED).exists():
+            return [f"{run_dir}: run failed ({json.loads((run_dir / FAILED).read_text()).get('error', '?')})"]
+        return [f"{run_dir}: incomplete (no {MANIFEST})"]
+    problems = []
+    if m.get("status") != "complete":
+        problems.append(f"{run_dir}: manifest status is {m.get('status')!r}")
+    for name, digest in (m.get("checksums") or {}).items():
+        p = run_dir / name
+        if not p.exists():
+            problems.append(f"{run_dir}: {name} is missing")
+        elif sha256_file(p) != digest:
+            problems.append(f"{run_dir}: {name} was altered after the run (checksum mismatch)")
+    return problems
+
+
+@contextmanager
+def locked(run_dir: Path) -> Iterator[None]:
+    """Exclusive lock on a run directory; released (also by the kernel) when the holder exits.
+
+    flock locks die with their process, so a lock left by a killed run is never stale.
+    """
+    run_dir.mkdir(parents=True, exist_ok=True)
+    fd = os.open(run_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            try:
+                holder = (run_dir / LOCK).read_text().strip() or "?"
+            except OSError:
+                holder = "?"
+            raise RunDirError(f"{run_dir}: another granflow process (pid {holder}) is running this scene; "
+                              "wait for it or stop it") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        yield
+    finally:
+        os.close(fd)
+
+
+def clear_incomplete(run_dir: Path) -> None:
+    """Remove what an interrupted or failed run left, keeping the lock file."""
+    for p in run_dir.iterdir():
+        if p.name == LOCK:
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
