@@ -63,20 +63,37 @@ def sweep_lock(sweep: "Sweep") -> Iterator[None]:
 # ---------------------------------------------------------------- local
 
 class _Progress:
-    """One status line: done / running / failed of the points to run."""
+    """done / running / failed of the points to run: a tqdm bar on a terminal, else a line per change."""
 
     def __init__(self, total: int, stream: TextIO = sys.stderr) -> None:
         from tqdm import tqdm
 
-        self.bar = tqdm(total=total, desc="sweep", unit="pt", file=stream, dynamic_ncols=True,
-                        disable=total == 0)
+        self.total, self.stream, self.last = total, stream, (-1, -1, -1)
+        self.bar = (tqdm(total=total, desc="sweep", unit="pt", file=stream, dynamic_ncols=True)
+                    if total and stream.isatty() else None)
 
     def update(self, finished: int, running: int, failed: int) -> None:
-        self.bar.set_postfix_str(f"running {running}, failed {failed}", refresh=False)
-        self.bar.update(finished - self.bar.n)
+        state = (finished, running, failed)
+        if state == self.last:
+            return
+        self.last = state
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"running {running}, failed {failed}", refresh=False)
+            self.bar.update(finished - self.bar.n)
+        elif self.total:
+            print(f"sweep: {finished - failed}/{self.total} done, {running} running, {failed} failed",
+                  file=self.stream, flush=True)
+
+    def note(self, text: str) -> None:
+        """A message line that does not break the bar."""
+        if self.bar is not None:
+            self.bar.write(text, file=self.stream)
+        else:
+            print(text, file=self.stream, flush=True)
 
     def close(self) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
 
 
 def stop_groups(procs: Sequence[subprocess.Popen[bytes]], grace_s: float = 5.0) -> None:
@@ -152,6 +169,9 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
                     failed += rc != 0
                     what = "done" if rc == 0 else "failed"
                     sweep.status_file(p, what).write_text(f"{time.time():.3f} exit {rc}\n")
+                    if rc != 0:
+                        log = sweep.dir / "logs" / f"local_{p.tag}.out"
+                        progress.note(f"point {p.tag} failed (exit {rc}): {_last_line(log)} [log: {log}]")
                 progress.update(finished, len(running), failed)
                 if queue or running:
                     time.sleep(poll_s)
@@ -173,6 +193,14 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
         print(f"interrupted: stopped the running points; {finished} finished this time "
               "(re-run the same command to continue)", file=sys.stderr, flush=True)
     return interrupted
+
+
+def _last_line(path: Path) -> str:
+    try:
+        lines = [ln for ln in path.read_text(errors="replace").splitlines() if ln.strip()]
+    except OSError:
+        return "(no log)"
+    return lines[-1][:300] if lines else "(empty log)"
 
 
 def _raise_interrupt(signum: int, frame: object) -> None:

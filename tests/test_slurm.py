@@ -88,3 +88,40 @@ def test_queued_points_are_not_submitted_twice(slurm_cluster: SlurmCluster, tmp_
     again = run_slurm(sweep, sweep.todo(), python=runner, poll_s=0.3, timeout_s=60)
     assert again.job_id is None  # it waited for the first job instead of resubmitting
     assert sweep.statuses() == {0: "done", 1: "done"}
+
+
+def test_real_sweep_as_a_slurm_array(slurm_cluster: SlurmCluster, tmp_path: Path) -> None:
+    """'granflow sweep --executor slurm' runs real LIGGGHTS points as an array; a re-run submits nothing."""
+    import os
+    import sys
+
+    import pandas as pd
+    import yaml
+
+    tiny = Path(__file__).resolve().parent / "scenes" / "tiny_hopper.yaml"
+    assert tiny.exists(), f"{tiny} is missing (the tiny LIGGGHTS scene the real sweep tests run)"
+    f = tmp_path / "tiny-slurm.yaml"
+    f.write_text(yaml.safe_dump({"name": "tiny-slurm", "base": str(tiny),
+                                 "grid": {"material.friction": [0.3, 0.6]},
+                                 "slurm": {"max_concurrent": 2, "time": "10:00"}}))
+    out = tmp_path / "runs"
+    env = {**slurm_cluster.env, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    cmd = [sys.executable, "-m", "granflow", "sweep", str(f), "--executor", "slurm", "--out", str(out),
+           "--poll", "0.5"]
+    first = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=240)
+    text = first.stdout + first.stderr
+    sweep = sw.build_sweep(sw.load_sweep(f), out)
+    logs = "\n".join(p.read_text() for p in sorted((sweep.dir / "logs").glob("*.out")))
+    assert first.returncode == 0, f"{text}\n--- task logs\n{logs}\n{slurm_cluster.log_tails()}"
+    assert "submitted job array" in text and "2 done, 0 failed, 0 missing" in text
+    script = (sweep.dir / "array.sh").read_text()
+    assert "#SBATCH --array=0-1%2" in script and "#SBATCH --time=10:00" in script
+    table = pd.read_parquet(sweep.dir / "results.parquet")
+    assert sorted(table["material.friction"]) == [0.3, 0.6]
+    assert sorted((sweep.dir / "status").glob("*.done")) == [sweep.dir / "status" / "0000.done",
+                                                            sweep.dir / "status" / "0001.done"]
+    again = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "nothing to submit" in again.stderr and "submitted" not in again.stderr
+    assert len(json.loads((sweep.dir / "slurm" / "jobs.json").read_text())) == 1
+    assert os.path.getsize(sweep.dir / "results.csv") > 0
