@@ -1,0 +1,664 @@
+"""Run LAMMPS decks: in-process through the ``lammps`` Python module (np == 1) or
+as MPICH ``mpiexec -n N lmp`` (np > 1), with a progress bar and a watchdog.
+
+In-process (np == 1) the deck is fed to LAMMPS one command at a time. Before the
+first ``run`` a ``fix granflow_watch all external pf/callback`` is added, so every
+``watch_every`` steps Python sees the live atoms: the progress bar follows the
+step counter, NaNs and the kinetic energy are checked, and a ``watch`` callable
+can end the current ``run`` early (return True: the deck goes on with its next
+command, e.g. a settle phase ended on a kinetic-energy criterion) or stop the
+whole deck (raise, e.g. :class:`~granflow.errors.BlowUpError`). Decks that loop
+with ``label``/``jump`` cannot be fed line by line; they go to ``lammps.file()``
+whole, watched through their log like the MPI case.
+
+np > 1 launches the ``lmp`` binary of the same wheel under the venv's MPICH
+``mpiexec`` (explicit path: Debian's OpenMPI ``mpirun`` serves LIGGGHTS and
+cannot start an MPICH program). The binary, not a Python driver per rank: no
+mpi4py is needed, a rank never blocks in Python while the others wait in MPI,
+and the log is the single place to read progress and thermo output from.
+
+Units: SI throughout (J, m/s, s).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import importlib.metadata
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from granflow.errors import BlowUpError, EngineError, EngineNotFound, GranflowError
+
+__all__ = [
+    "EngineRun",
+    "Sample",
+    "run_deck",
+    "lammps_version",
+    "find_lammps",
+    "blowup_guard",
+    "split_commands",
+    "lammps_context",
+]
+
+WATCH_FIX_ID = "granflow_watch"
+_MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
+_LOOP_COMMANDS = frozenset({"label", "jump", "next"})
+
+
+@dataclass
+class EngineRun:
+    """What one engine invocation did. ``wall_time_s`` in seconds."""
+
+    exit_status: int
+    wall_time_s: float
+    version: str
+    command: list[str]
+    log_path: Path
+
+
+@dataclass(frozen=True)
+class Sample:
+    """State of a run handed to a ``watch`` callable.
+
+    step: timestep; time_s: simulated time [s] (NaN if unknown); natoms: atom count;
+    ke_J: translational kinetic energy sum(m v^2 / 2) [J]; ke_rot_J: rotational kinetic
+    energy of spheres [J]; max_speed: largest particle speed [m/s]. In-process runs also
+    pass ``lmp``, the live ``lammps`` object (read-only use, please); runs watched through
+    the log pass ``thermo``, the last thermo row by column name, and NaN for what it lacks.
+    """
+
+    step: int
+    time_s: float
+    natoms: int
+    ke_J: float
+    ke_rot_J: float = math.nan
+    max_speed: float = math.nan
+    thermo: Mapping[str, float] = field(default_factory=dict)
+    lmp: Any = None
+
+
+Watch = Callable[[Sample], "bool | None"]
+
+
+# ---------------------------------------------------------------------------
+# locating the engine
+
+
+def _venv_lib_candidates() -> list[Path]:
+    """Folders that may hold MPICH's libmpi.so.12 for the PyPI lammps wheel."""
+    out: list[Path] = []
+    with contextlib.suppress(Exception):
+        for f in importlib.metadata.files("mpich") or []:
+            if "libmpi.so" in str(f):
+                out.append(Path(str(f.locate())).parent)
+                break
+    out.append(Path(sys.prefix) / "lib")
+    out.extend(Path(p) for p in os.environ.get("LD_LIBRARY_PATH", "").split(":") if p)
+    return out
+
+
+def _libmpi_path() -> Path | None:
+    for folder in _venv_lib_candidates():
+        cand = folder / "libmpi.so.12"
+        if cand.exists():
+            return cand.resolve()
+    return None
+
+
+_LAMMPS_MODULE: Any = None
+
+
+def _import_lammps() -> Any:
+    """Import the ``lammps`` module, preloading MPICH's libmpi (RTLD_GLOBAL) first."""
+    global _LAMMPS_MODULE
+    if _LAMMPS_MODULE is not None:
+        return _LAMMPS_MODULE
+    libmpi = _libmpi_path()
+    if libmpi is not None:
+        try:
+            ctypes.CDLL(str(libmpi), mode=ctypes.RTLD_GLOBAL)
+        except OSError as err:
+            raise EngineNotFound(f"LAMMPS: cannot load MPICH library {libmpi}: {err}") from err
+    try:
+        import lammps  # noqa: PLC0415 (import only once the loader path is ready)
+    except ImportError as err:
+        raise EngineNotFound(
+            "LAMMPS: Python module 'lammps' not installed (pip install 'lammps[mpi]')") from err
+    _LAMMPS_MODULE = lammps
+    return lammps
+
+
+def _open(cmdargs: list[str]) -> Any:
+    lammps = _import_lammps()
+    try:
+        return lammps.lammps(cmdargs=cmdargs)
+    except OSError as err:  # liblammps.so failed to load (usually libmpi.so.12 missing)
+        hint = "" if _libmpi_path() else " (MPICH libmpi.so.12 not found: pip install mpich, or set LD_LIBRARY_PATH)"
+        raise EngineNotFound(f"LAMMPS: cannot load the shared library: {err}{hint}") from err
+
+
+def _lmp_binary() -> Path:
+    """The real ``lmp`` executable shipped in the wheel (not the Python entry-point script)."""
+    lammps = _import_lammps()
+    exe = Path(lammps.__file__).parent / "lmp"
+    if not exe.exists():
+        raise EngineNotFound(f"LAMMPS: executable not found at {exe}")
+    return exe
+
+
+def _mpiexec() -> Path:
+    """MPICH's mpiexec of this environment, by explicit path."""
+    libmpi = _libmpi_path()
+    cands = [Path(sys.prefix) / "bin" / "mpiexec"]
+    if libmpi is not None:
+        cands.insert(0, libmpi.parent.parent / "bin" / "mpiexec")
+    for c in cands:
+        if c.exists():
+            return c
+    raise EngineNotFound("LAMMPS: MPICH mpiexec not found in this environment (pip install mpich)")
+
+
+def _child_env() -> dict[str, str]:
+    env = dict(os.environ)
+    libmpi = _libmpi_path()
+    if libmpi is not None:
+        env["LD_LIBRARY_PATH"] = ":".join(p for p in (str(libmpi.parent), env.get("LD_LIBRARY_PATH", "")) if p)
+    env.setdefault("OMP_NUM_THREADS", "1")
+    return env
+
+
+def _format_version(v: int) -> str:
+    s = str(v)
+    return f"{int(s[6:8])} {_MONTHS[int(s[4:6]) - 1]} {s[0:4]}"
+
+
+_VERSION: str | None = None
+
+
+def lammps_version() -> str:
+    """LAMMPS version string, e.g. ``'22 Jul 2025 - Update 4'`` (from the library's own banner)."""
+    global _VERSION
+    if _VERSION is None:
+        banner = ""
+        with contextlib.suppress(Exception):
+            banner = subprocess.run([str(_lmp_binary()), "-h"], capture_output=True, text=True,
+                                    env=_child_env(), timeout=60).stdout
+        m = re.search(r"Simulator - (.+?)\s*$", banner, re.M)
+        if m:
+            _VERSION = m.group(1)
+        else:
+            lmp = _open(["-log", "none", "-screen", "none", "-nocite"])
+            try:
+                _VERSION = _format_version(lmp.version())
+            finally:
+                lmp.close()
+    return _VERSION
+
+
+def find_lammps() -> dict[str, Any]:
+    """Describe the installed LAMMPS for ``granflow engines``.
+
+    Keys: name, version, module (path), executable, mpiexec, mpi (flavour and version),
+    mpi_support, packages (sorted list), GRANULAR, OPENMP (bools), pypi (wheel version).
+    Raises :class:`EngineNotFound` if the module or its shared library cannot be loaded.
+    """
+    lammps = _import_lammps()
+    lmp = _open(["-log", "none", "-screen", "none", "-nocite"])
+    try:
+        packages = sorted(lmp.installed_packages)
+        mpi_support = bool(lmp.has_mpi_support)
+    finally:
+        lmp.close()
+    try:
+        mpich = "MPICH " + importlib.metadata.version("mpich")
+    except importlib.metadata.PackageNotFoundError:
+        mpich = "unknown"
+    info: dict[str, Any] = {
+        "name": "lammps",
+        "version": lammps_version(),
+        "module": str(Path(lammps.__file__).parent),
+        "executable": str(_lmp_binary()),
+        "mpi": mpich,
+        "mpi_support": mpi_support,
+        "packages": packages,
+        "GRANULAR": "GRANULAR" in packages,
+        "OPENMP": "OPENMP" in packages,
+    }
+    with contextlib.suppress(Exception):
+        info["mpiexec"] = str(_mpiexec())
+    with contextlib.suppress(importlib.metadata.PackageNotFoundError):
+        info["pypi"] = importlib.metadata.version("lammps")
+    return info
+
+
+# ---------------------------------------------------------------------------
+# deck handling
+
+
+def split_commands(text: str) -> list[tuple[int, str]]:
+    """Split a deck into ``(first line number, command)``: joins ``&`` continuations
+    and triple-quoted blocks, drops blank and comment-only lines."""
+    out: list[tuple[int, str]] = []
+    lines = text.splitlines()
+    i = 0
+    while i < len(lines):
+        start = i + 1
+        cmd = lines[i]
+        i += 1
+        while True:
+            if cmd.count('"""') % 2 == 1 and i < len(lines):
+                cmd += "\n" + lines[i]
+                i += 1
+                continue
+            stripped = cmd.rstrip()
+            if stripped.endswith("&") and i < len(lines):
+                cmd = stripped[:-1] + " " + lines[i]
+                i += 1
+                continue
+            break
+        body = cmd.strip()
+        if body and not body.startswith("#"):
+            out.append((start, cmd))
+    return out
+
+
+def _first_word(cmd: str) -> str:
+    words = cmd.split()
+    return words[0] if words else ""
+
+
+@contextlib.contextmanager
+def _chdir(path: Path) -> Iterator[None]:
+    old = Path.cwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+def _error_line(log_path: Path) -> str | None:
+    """First ``ERROR`` line of a LAMMPS log, if any."""
+    with contextlib.suppress(OSError):
+        for line in log_path.read_text(errors="replace").splitlines():
+            if line.startswith("ERROR"):
+                return line.strip()
+    return None
+
+
+def _log_tail(log_path: Path, n: int = 30) -> str:
+    with contextlib.suppress(OSError):
+        return "\n".join(log_path.read_text(errors="replace").splitlines()[-n:])
+    return ""
+
+
+def _var_args(variables: Mapping[str, Any] | None) -> list[str]:
+    args: list[str] = []
+    for k, v in (variables or {}).items():
+        args += ["-var", str(k), str(v)]
+    return args
+
+
+class _Progress:
+    """A tqdm bar over the total of the ``run`` commands seen so far."""
+
+    def __init__(self, enabled: bool, desc: str) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm  # noqa: PLC0415
+            self.bar = tqdm(total=0, desc=desc, unit="step", dynamic_ncols=True, leave=True)
+        self.done = 0
+
+    def add_total(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.total = (self.bar.total or 0) + max(n, 0)
+            self.bar.refresh()
+
+    def to(self, done: int) -> None:
+        if self.bar is not None and done > self.done:
+            self.bar.update(done - self.done)
+        self.done = max(self.done, done)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _run_length(expanded: str, current_step: int) -> int:
+    """Number of steps a (variable-expanded) ``run`` command will do."""
+    words = expanded.split()
+    try:
+        n = int(float(words[1]))
+    except (IndexError, ValueError):
+        return 0
+    if "upto" in words[2:]:
+        return max(n - current_step, 0)
+    return n
+
+
+# ---------------------------------------------------------------------------
+# watchdog helpers
+
+
+def blowup_guard(max_speed: float, *, max_ke_growth: float = math.inf, after_step: int = 0) -> Watch:
+    """A watch that raises :class:`BlowUpError` when a particle is faster than ``max_speed``
+    [m/s], or the translational KE grows by more than ``max_ke_growth`` times between two
+    looks (checks start at ``after_step``). NaN checks are always on in :func:`run_deck`."""
+    last: dict[str, float] = {}
+
+    def watch(s: Sample) -> None:
+        if s.step < after_step:
+            return
+        if s.max_speed > max_speed:
+            raise BlowUpError(f"LAMMPS: particle speed {s.max_speed:.3g} m/s above {max_speed:g} m/s "
+                              f"at step {s.step}")
+        prev = last.get("ke")
+        if prev is not None and prev > 0 and s.ke_J > max_ke_growth * prev:
+            raise BlowUpError(f"LAMMPS: kinetic energy grew {s.ke_J / prev:.3g}x to {s.ke_J:.3g} J "
+                              f"at step {s.step}")
+        last["ke"] = s.ke_J
+
+    return watch
+
+
+def _check_finite(s: Sample) -> None:
+    if not (math.isfinite(s.ke_J) and (math.isnan(s.max_speed) or math.isfinite(s.max_speed))):
+        raise BlowUpError(f"LAMMPS: non-finite velocities at step {s.step} (kinetic energy {s.ke_J})")
+
+
+# ---------------------------------------------------------------------------
+# in-process runner
+
+
+class _InProcess:
+    """Feeds one deck to a live LAMMPS instance, command by command."""
+
+    def __init__(self, lmp: Any, *, watch: Watch | None, progress: _Progress, every: int) -> None:
+        self.lmp = lmp
+        self.watch = watch
+        self.progress = progress
+        self.every = every
+        self.failure: BaseException | None = None
+        self.step0 = 0  # timestep at the start of the current run
+        self.base = 0   # progress count at the start of the current run
+        self.soft_stop = False
+
+    def sample(self, step: int, nlocal: int) -> Sample:
+        import numpy as np  # noqa: PLC0415
+        lmp = self.lmp
+        ke = rot = vmax = 0.0
+        if nlocal > 0:
+            v = np.asarray(lmp.numpy.extract_atom("v"))[:nlocal]
+            m = np.asarray(lmp.numpy.extract_atom("rmass"))[:nlocal]
+            v2 = np.einsum("ij,ij->i", v, v)
+            ke = 0.5 * float(np.dot(m, v2))
+            vmax = float(np.sqrt(v2.max()))
+            with contextlib.suppress(Exception):
+                w = np.asarray(lmp.numpy.extract_atom("omega"))[:nlocal]
+                r = np.asarray(lmp.numpy.extract_atom("radius"))[:nlocal]
+                rot = 0.5 * float(np.dot(0.4 * m * r * r, np.einsum("ij,ij->i", w, w)))
+        dt = lmp.extract_global("dt")
+        t = lmp.extract_global("atime") + (step - lmp.extract_global("atimestep")) * dt
+        return Sample(step=step, time_s=float(t), natoms=int(lmp.get_natoms()), ke_J=ke,
+                      ke_rot_J=rot, max_speed=vmax, lmp=lmp)
+
+    def callback(self, _caller: Any, step: int, nlocal: int, *_arrays: Any) -> None:
+        # Called by fix external inside the run; exceptions must not escape into ctypes.
+        try:
+            self.progress.to(self.base + step - self.step0)
+            if self.failure is not None:
+                return
+            s = self.sample(step, nlocal)
+            _check_finite(s)
+            if self.watch is not None and self.watch(s):
+                self.soft_stop = True
+                self.lmp.force_timeout()  # soft stop of this run only
+        except BaseException as err:  # noqa: BLE001 (re-raised after the run returns)
+            self.failure = err
+            self.lmp.force_timeout()
+
+    def ensure_watch_fix(self) -> None:
+        lmp = self.lmp
+        if not lmp.extract_setting("box_exist") or lmp.has_id("fix", WATCH_FIX_ID):
+            return
+        lmp.command(f"fix {WATCH_FIX_ID} all external pf/callback {self.every} 1")
+        lmp.set_fix_external_callback(WATCH_FIX_ID, self.callback, None)
+
+    def run_command(self, cmd: str) -> None:
+        lmp = self.lmp
+        self.ensure_watch_fix()
+        step0 = int(lmp.extract_global("ntimestep"))
+        expanded = lmp.expand(cmd) or cmd
+        self.progress.add_total(_run_length(expanded, step0))
+        self.step0, self.base = step0, self.progress.done
+        lmp.command(cmd)
+        self.progress.to(self.base + int(lmp.extract_global("ntimestep")) - step0)
+        if self.failure is not None:
+            raise self.failure
+        if self.soft_stop:  # the deck's next run must not inherit the watch's soft stop
+            self.soft_stop = False
+            lmp.command("timer timeout off")
+
+
+def _run_in_process(deck: Path, workdir: Path, log_path: Path, *, progress: bool, watch: Watch | None,
+                    every: int, variables: Mapping[str, Any] | None) -> tuple[int, list[str]]:
+    text = deck.read_text()
+    commands = split_commands(text)
+    cmdargs = ["-log", str(log_path), "-screen", "none", "-nocite", *_var_args(variables)]
+    command = ["python:lammps", "-in", str(deck), *cmdargs]
+    loops = any(_first_word(c) in _LOOP_COMMANDS for _, c in commands)
+    lmp = _open(cmdargs)
+    bar = _Progress(progress, deck.name)
+    try:
+        with _chdir(workdir):
+            if loops:
+                # label/jump need LAMMPS' own file reader: no live callback, no progress
+                _guard(lmp, deck, 0, f"include {deck}", lambda: lmp.file(str(deck)))
+                return 0, command
+            runner = _InProcess(lmp, watch=watch, progress=bar, every=every)
+            for lineno, cmd in commands:
+                word = _first_word(cmd)
+                if word == "run":
+                    _guard(lmp, deck, lineno, cmd, lambda c=cmd: runner.run_command(c))
+                else:
+                    _guard(lmp, deck, lineno, cmd, lambda c=cmd: lmp.command(c))
+        return 0, command
+    finally:
+        bar.close()
+        with contextlib.suppress(Exception):
+            lmp.close()
+
+
+def _guard(lmp: Any, deck: Path, lineno: int, cmd: str, fn: Callable[[], None]) -> None:
+    """Run one LAMMPS call; turn a LAMMPS exception into one EngineError line."""
+    try:
+        fn()
+    except GranflowError:
+        raise
+    except Exception as err:  # the lammps module raises plain Exception with the ERROR text
+        msg = str(err).strip() or type(err).__name__
+        first = msg.splitlines()[0]
+        if not first.startswith("ERROR"):
+            first = f"ERROR: {first}"
+        where = f"{deck.name}:{lineno}" if lineno else deck.name
+        raise EngineError(f"LAMMPS {first} [{where}: {' '.join(cmd.split())[:120]}]",
+                          exit_status=1) from err
+
+
+# ---------------------------------------------------------------------------
+# MPI runner (subprocess), watched through its log
+
+
+_RUN_ECHO = re.compile(r"^run\s+(\d+)(\s|$)")
+
+
+class _LogWatcher:
+    """Incremental reader of a LAMMPS log: thermo rows and ``run N`` echoes."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.pos = 0
+        self.buf = ""
+        self.columns: list[str] | None = None
+        self.rows: list[dict[str, float]] = []
+        self.runs: list[int] = []
+
+    def poll(self) -> None:
+        try:
+            with self.path.open("r", errors="replace") as fh:
+                fh.seek(self.pos)
+                chunk = fh.read()
+                self.pos = fh.tell()
+        except OSError:
+            return
+        self.buf += chunk
+        *lines, self.buf = self.buf.split("\n")
+        for line in lines:
+            words = line.split()
+            if not words:
+                continue
+            if words[0] == "Step":
+                self.columns = words
+                continue
+            m = _RUN_ECHO.match(line.strip())
+            if m:
+                self.runs.append(int(m.group(1)))
+                continue
+            if self.columns and len(words) == len(self.columns):
+                try:
+                    vals = [float(w) for w in words]
+                except ValueError:
+                    self.columns = None if line.startswith("Loop time") else self.columns
+                    continue
+                self.rows.append(dict(zip(self.columns, vals)))
+            elif line.startswith("Loop time"):
+                self.columns = None
+
+
+def _sample_from_thermo(row: Mapping[str, float]) -> Sample:
+    def pick(*names: str) -> float:
+        for n in names:
+            if n in row:
+                return float(row[n])
+        return math.nan
+
+    ke = pick("c_ke", "KinEng")
+    return Sample(step=int(row.get("Step", 0)), time_s=pick("Time"), natoms=int(pick("Atoms") if "Atoms" in row else -1),
+                  ke_J=ke, thermo=dict(row))
+
+
+def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: bool, watch: Watch | None,
+             variables: Mapping[str, Any] | None) -> tuple[int, list[str]]:
+    command = [str(_mpiexec()), "-n", str(np_), str(_lmp_binary()), "-in", str(deck.resolve()),
+               "-log", str(log_path), "-screen", "none", "-nocite", *_var_args(variables)]
+    with contextlib.suppress(FileNotFoundError):
+        log_path.unlink()
+    bar = _Progress(progress, deck.name)
+    watcher = _LogWatcher(log_path)
+    seen_runs = 0
+    done_rows = 0
+    failure: BaseException | None = None
+    proc = subprocess.Popen(command, cwd=workdir, env=_child_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    out = b""
+    try:
+        while True:
+            finished = proc.poll() is not None
+            watcher.poll()
+            for n in watcher.runs[seen_runs:]:
+                bar.add_total(n)
+            seen_runs = len(watcher.runs)
+            rows = watcher.rows[done_rows:]
+            done_rows = len(watcher.rows)
+            for row in rows:
+                s = _sample_from_thermo(row)
+                try:
+                    if not math.isnan(s.ke_J):
+                        _check_finite(s)
+                    if watch is not None:
+                        watch(s)  # a True return cannot end one run of a separate process: ignored
+                except BaseException as err:  # noqa: BLE001
+                    failure = err
+                    break
+            if rows:
+                bar.to(int(rows[-1].get("Step", 0)) - int(watcher.rows[0].get("Step", 0)))
+            if failure is not None or finished:
+                break
+            time.sleep(0.5)
+        if failure is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait(timeout=30)
+            raise failure
+        out = proc.stdout.read() if proc.stdout else b""
+        status = proc.wait()
+    finally:
+        bar.close()
+        if proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+    if status != 0:
+        err_line = _error_line(log_path)
+        if err_line is None:
+            text = out.decode(errors="replace")
+            err_line = next((ln.strip() for ln in text.splitlines() if "ERROR" in ln),
+                            f"exit status {status}: {text.strip().splitlines()[-1] if text.strip() else ''}")
+        raise EngineError(f"LAMMPS {err_line} [{deck.name}, np={np_}]", exit_status=status,
+                          log_tail=_log_tail(log_path))
+    return status, command
+
+
+# ---------------------------------------------------------------------------
+# public entry point
+
+
+def run_deck(deck: Path, workdir: Path, *, np: int = 1, log_name: str = "log.lammps", progress: bool = True,
+             watch: Watch | None = None, watch_every: int = 200,
+             variables: Mapping[str, Any] | None = None) -> EngineRun:
+    """Run the LAMMPS deck ``deck`` with ``workdir`` as working directory.
+
+    np == 1 runs in this process (the process' working directory is switched to
+    ``workdir`` for the duration); np > 1 runs ``mpiexec -n np lmp``. ``watch`` is called
+    with a :class:`Sample` every ``watch_every`` steps in-process, or at every thermo row
+    under MPI; it may raise (the run stops, the error propagates) or, in-process, return
+    True to end the current ``run`` command early. ``variables`` become ``-var name value``.
+    Raises :class:`EngineError` carrying LAMMPS' ``ERROR`` line, :class:`BlowUpError` on
+    NaN velocities, :class:`EngineNotFound` if LAMMPS cannot be loaded.
+    """
+    deck = Path(deck).resolve()
+    workdir = Path(workdir).resolve()
+    if not deck.is_file():
+        raise EngineError(f"LAMMPS: deck not found: {deck}")
+    if np < 1:
+        raise ValueError(f"np must be >= 1, got {np}")
+    workdir.mkdir(parents=True, exist_ok=True)
+    log_path = workdir / log_name
+    t0 = time.perf_counter()
+    if np == 1:
+        try:
+            status, command = _run_in_process(deck, workdir, log_path, progress=progress, watch=watch,
+                                              every=max(int(watch_every), 1), variables=variables)
+        except EngineError as err:
+            if not err.log_tail:
+                err.log_tail = _log_tail(log_path)
+            raise
+    else:
+        status, command = _run_mpi(deck, workdir, log_path, np_=np, progress=progress, watch=watch,
+                                   variables=variables)
+    return EngineRun(exit_status=status, wall_time_s=time.perf_counter() - t0, version=lammps_version(),
+                     command=command, log_path=log_path)
+
+
+def lammps_context(scene: Any) -> dict[str, Any]:  # filled in with the templates (phase 2)
+    """Extra values the LAMMPS templates need beyond ``granflow.deck``'s context (SI units)."""
+    raise NotImplementedError("lammps_context arrives with templates/lammps/")
