@@ -48,7 +48,7 @@ from .physics import seeds_from
 SWEEP_KEYS = ("name", "description", "base", "grid", "zip", "points", "repeats", "slurm")
 SLURM_KEYS = ("partition", "account", "time", "tasks", "max_concurrent", "job_name", "extra")
 #: Options the generated script sets itself; an extra line may not override them.
-SLURM_MANAGED = ("array", "output", "error", "job-name", "ntasks", "parsable", "wrap", "chdir")
+SLURM_MANAGED = ("array", "output", "error", "job-name", "ntasks", "parsable", "wrap", "chdir", "comment")
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
 _SAFE_WORD = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.,+\-]{0,127}$")
 _SLURM_TIME = re.compile(r"^(\d+-\d{1,2}(:\d{1,2}(:\d{1,2})?)?|\d+(:\d{1,2}(:\d{1,2})?)?)$")

@@ -125,3 +125,50 @@ def test_real_sweep_as_a_slurm_array(slurm_cluster: SlurmCluster, tmp_path: Path
     assert "nothing to submit" in again.stderr and "submitted" not in again.stderr
     assert len(json.loads((sweep.dir / "slurm" / "jobs.json").read_text())) == 1
     assert os.path.getsize(sweep.dir / "results.csv") > 0
+
+
+def test_hand_submitted_dry_run_script_is_followed_not_resubmitted(slurm_cluster: SlurmCluster,
+                                                                   tmp_path: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """--dry-run, then 'sbatch array.sh' by hand: the next sweep run finds the job by its comment."""
+    standin_modules(monkeypatch)
+    spec = sw.parse_sweep({"base": copy.deepcopy(BASE), "grid": {"material.friction": [0.2, 0.3]}},
+                          tmp_path / "h.yaml")
+    sweep = sw.build_sweep(spec, tmp_path / "out")
+    sweep.write()
+    runner = str(write_standin_runner(tmp_path / "py"))
+    dry = run_slurm(sweep, sweep.todo(), python=runner, dry_run=True)
+    assert dry.job_ids == [] and dry.scripts == [sweep.dir / "array.sh"]
+    assert not (sweep.dir / "slurm" / "jobs.json").exists()
+    monkeypatch.setenv("STANDIN_DELAY", "2")
+    sub = subprocess.run(["sbatch", "--parsable", str(dry.scripts[0])], env=slurm_cluster.env,
+                         capture_output=True, text=True, timeout=30)
+    assert sub.returncode == 0, sub.stderr
+    later = run_slurm(sweep, sweep.todo(), python=runner, poll_s=0.3, timeout_s=60)
+    assert later.job_ids == [] and later.followed
+    assert sweep.statuses() == {0: "done", 1: "done"}
+    log = (sweep.out_root / "standin-runs.log").read_text().split("\n")
+    assert log.count("start 0000") == 1 and log.count("start 0001") == 1
+
+
+def test_more_points_than_max_array_size_make_several_arrays(slurm_cluster: SlurmCluster, tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    from granflow import executors
+
+    standin_modules(monkeypatch)
+    monkeypatch.setattr(executors, "max_array_size", lambda default=1001: 2)
+    spec = sw.parse_sweep({"base": copy.deepcopy(BASE), "grid": {"material.friction": [0.2, 0.3, 0.4]}},
+                          tmp_path / "m.yaml")
+    sweep = sw.build_sweep(spec, tmp_path / "out")
+    sweep.write()
+    res = run_slurm(sweep, sweep.todo(), python=str(write_standin_runner(tmp_path / "py")),
+                    poll_s=0.3, timeout_s=60)
+    assert [p.name for p in res.scripts] == ["array.sh", "array-2.sh"] and len(res.job_ids) == 2
+    assert "#SBATCH --array=0-0\n" in (sweep.dir / "array-2.sh").read_text()
+    assert sweep.statuses() == {0: "done", 1: "done", 2: "done"}
+
+
+def test_max_array_size_is_read_from_the_cluster(slurm_cluster: SlurmCluster) -> None:
+    from granflow.executors import max_array_size
+
+    assert max_array_size(default=-1) == 1001  # Slurm's default, not our fallback
