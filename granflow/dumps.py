@@ -39,6 +39,7 @@ __all__ = ["Box", "Frame", "FrameIndex", "DumpSeries", "read_frames", "index_fil
 
 _CHUNK = 1 << 24  # bytes read per step while indexing
 _HEADER_CAP = 4096  # bytes kept of a non-ATOMS item's body
+_SMALL_FRAME = 1000  # atoms below which numpy parses the block instead of pandas
 _COORD_SETS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
 _INT_COLUMNS = {"id", "type", "mol", "proc", "procp1", "ix", "iy", "iz"}
 PathLike = str | os.PathLike
@@ -374,6 +375,16 @@ def _parse_block(raw: bytes, ncol: int, natoms: int, where: str, first_line: int
     """Parse ``natoms`` whitespace-separated lines of ``ncol`` numbers into (natoms, ncol) float64."""
     if natoms == 0:
         return np.empty((0, ncol), dtype=np.float64)
+    if natoms < _SMALL_FRAME:
+        # Small blocks: numpy's text parser has far less fixed overhead than pandas (measured).
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            try:
+                flat = np.fromstring(raw, dtype=np.float64, sep=" ")
+            except (ValueError, DeprecationWarning):
+                flat = None
+        if flat is not None and flat.size == natoms * ncol:
+            return flat.reshape(natoms, ncol)
     try:
         # Fast path: single-space separated, optional trailing space (what LAMMPS writes).
         arr = pd.read_csv(io.BytesIO(raw), sep=" ", header=None, engine="c", usecols=range(ncol),

@@ -75,11 +75,8 @@ def frame_text(fr: SynthFrame, coords: str = "x", order: list[str] | None = None
     out.append("ITEM: ATOMS " + " ".join(cols) + "\n")
     if fr.natoms:
         arr = np.column_stack([data[c] for c in cols])
-        intcols = {i for i, c in enumerate(cols) if c in ("id", "type")}
-        lines = []
-        for row in arr:
-            lines.append(" ".join(str(int(v)) if i in intcols else fmt % v for i, v in enumerate(row)) + " \n")
-        out.append("".join(lines))
+        line = " ".join("%d" if c in ("id", "type") else fmt for c in cols) + " \n"
+        out.append("".join(line % tuple(row) for row in arr.tolist()))
     return "".join(out)
 
 
@@ -87,7 +84,7 @@ def write_dump(path: Path, frames: list[SynthFrame], gz: bool = False, **kw) -> 
     """Write all frames into one file (gzip if ``gz``)."""
     text = "".join(frame_text(f, **kw) for f in frames).encode()
     if gz:
-        with gzip.open(path, "wb") as fh:
+        with gzip.open(path, "wb", compresslevel=1) as fh:
             fh.write(text)
     else:
         Path(path).write_bytes(text)
