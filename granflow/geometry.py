@@ -73,7 +73,7 @@ def cylinder_y(r: float, y0: float, y1: float, n: int, n_axial: int = 1) -> Mesh
         for i in range(n):
             j = (i + 1) % n
             a, b, c, d = k * n + i, k * n + j, (k + 1) * n + j, (k + 1) * n + i
-            tris += [(a, c, b), (a, d, c)]
+            tris += [(a, b, c), (a, c, d)]
     return pts, np.array(tris, dtype=np.int64)
 
 

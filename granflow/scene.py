@@ -393,7 +393,7 @@ def _format_validation(e: ValidationError, source: str) -> str:
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
-        if "input" in err and typ not in ("model_type", "dict_type"):
+        if "input" in err and not isinstance(err["input"], (dict, list)):
             msg += f" (got {err['input']!r})"
     more = f" [+{len(e.errors()) - 1} more]" if len(e.errors()) > 1 else ""
     return f"{source}: {key}: {msg}{more}"

@@ -1,0 +1,117 @@
+"""Rendered decks: golden files for the default scenes, and only what a scene needs.
+
+Regenerate the golden files after an intended change with GRANFLOW_UPDATE_GOLDEN=1.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+import pytest
+
+from granflow.deck import deck_context, render_deck
+from granflow.geometry import normals, scene_meshes
+from granflow.scene import load_yaml, scene_from_dict
+
+ROOT = Path(__file__).resolve().parent.parent
+GOLDEN = Path(__file__).resolve().parent / "golden"
+
+
+def render(data: dict) -> str:
+    scene = scene_from_dict(data)
+    names = {k: f"meshes/{k}.stl" for k in scene_meshes(scene)}
+    return render_deck(scene, deck_context(scene, mesh_files=names))
+
+
+@pytest.mark.parametrize("kind", ["hopper", "tumbler"])
+def test_default_deck_matches_golden(kind):
+    text = render(load_yaml(ROOT / "inputs" / f"{kind}.yaml"))
+    golden = GOLDEN / f"liggghts_{kind}.liggghts"
+    if os.environ.get("GRANFLOW_UPDATE_GOLDEN"):
+        golden.write_text(text)
+    assert golden.exists(), f"{golden} missing: run with GRANFLOW_UPDATE_GOLDEN=1"
+    assert text == golden.read_text()
+
+
+def base(kind: str) -> dict:
+    return load_yaml(ROOT / "inputs" / f"{kind}.yaml")
+
+
+def test_no_rolling_lines_without_rolling_friction():
+    d = base("hopper")
+    d["material"]["rolling_friction"] = 0.0
+    d["material"].pop("rolling_model")
+    text = render(d)
+    assert "coefficientRollingFriction" not in text and "rolling_friction" not in text
+    assert "coefficientRollingFriction" in render(base("hopper"))
+
+
+def test_hopper_has_no_moving_mesh_and_tumbler_no_plug_or_outlet():
+    hop, tum = render(base("hopper")), render(base("tumbler"))
+    assert "move/mesh" not in hop and "massflow/mesh" in hop and "plug" in hop
+    assert "move/mesh" in tum and "plug" not in tum and "massflow" not in tum and "outlet" not in tum
+
+
+def test_dump_columns_only_those_asked_for():
+    d = base("tumbler")
+    d["run"]["dump"]["columns"] = ["id", "x", "y", "z", "radius"]
+    line = next(ln for ln in render(d).splitlines() if ln.startswith("dump frames"))
+    assert line.split()[6:] == ["id", "x", "y", "z", "radius"]
+
+
+def test_every_number_traces_to_the_scene():
+    d = base("hopper")
+    d["material"]["friction"] = 0.4321
+    d["material"]["wall"] = {"friction": 0.1234, "restitution": 0.777}
+    text = render(d)
+    mu = next(ln for ln in text.splitlines() if "coefficientFriction" in ln).split()
+    assert mu[-4:] == ["0.4321", "0.1234", "0.1234", "0.1234"]
+    e = next(ln for ln in text.splitlines() if "coefficientRestitution" in ln).split()
+    assert e[-4:] == ["0.5", "0.777", "0.777", "0.777"]
+
+
+def test_frictionless_caps_get_their_own_type_and_do_not_rotate():
+    d = base("tumbler")
+    d["geometry"]["end_walls"] = "frictionless"
+    text = render(d)
+    assert "create_box      3" in text
+    mu = next(ln for ln in text.splitlines() if "coefficientFriction" in ln).split()
+    assert mu[-9:][2] == "0.0"  # particle-cap friction
+    assert "rot_caps" not in text
+
+
+def test_periodic_drum_has_no_caps():
+    d = base("tumbler")
+    d["geometry"]["end_walls"] = "periodic"
+    text = render(d)
+    assert "boundary        f p f" in text
+    assert "mesh_caps" not in text and "rot_caps" not in text
+
+
+def test_polydisperse_deck_has_one_template_per_class_with_mass_fractions():
+    d = base("hopper")
+    d["particles"] = {"distribution": [{"diameter": 0.002, "fraction": 1}, {"diameter": 0.004, "fraction": 1}],
+                      "fractions": "number"}
+    text = render(d)
+    assert text.count("particletemplate/sphere") == 2
+    pdd = next(ln for ln in text.splitlines() if "particledistribution/discrete" in ln).split()
+    # number fractions 1:1 -> mass fractions 1:8
+    assert float(pdd[-1]) == pytest.approx(8 / 9) and float(pdd[-3]) == pytest.approx(1 / 9)
+
+
+@pytest.mark.parametrize("kind", ["hopper", "tumbler"])
+def test_meshes_have_unit_normals_pointing_into_the_vessel(kind):
+    scene = scene_from_dict(base(kind))
+    for name, mesh in scene_meshes(scene).items():
+        n = normals(mesh)
+        centroids = mesh[0][mesh[1]].mean(axis=1)
+        if name in ("bottom", "plug", "outlet"):
+            assert (n[:, 2] > 0).all(), name
+        elif name == "shell":
+            radial = centroids.copy()
+            radial[:, 1] = 0
+            assert ((n * radial).sum(axis=1) < 0).all()
+        else:  # caps point towards y = 0
+            assert ((n[:, 1] * centroids[:, 1]) < 0).all(), name
