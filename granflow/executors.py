@@ -251,7 +251,8 @@ def render_array_script(sweep: "Sweep", tags: Sequence[str], index_file: Path, *
         sweep_dir=str(sweep.dir.resolve()),
         index_file=str(index_file),
         out_root=str(sweep.out_root.resolve()),
-        python=python or sys.executable,
+        python=python or opts.python or sys.executable,
+        modules=list(opts.modules),
         tags=list(tags),
     )
 

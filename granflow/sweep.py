@@ -46,13 +46,16 @@ from .errors import GranflowError, SceneError
 from .physics import seeds_from
 
 SWEEP_KEYS = ("name", "description", "base", "grid", "zip", "points", "repeats", "slurm")
-SLURM_KEYS = ("partition", "account", "time", "tasks", "max_concurrent", "job_name", "extra")
+SLURM_KEYS = ("partition", "account", "time", "tasks", "max_concurrent", "job_name", "extra",
+              "modules", "python")
 #: Options the generated script sets itself; an extra line may not override them.
 SLURM_MANAGED = ("array", "output", "error", "job-name", "ntasks", "parsable", "wrap", "chdir", "comment")
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
 _SAFE_WORD = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.,+\-]{0,127}$")
 _SLURM_TIME = re.compile(r"^(\d+-\d{1,2}(:\d{1,2}(:\d{1,2})?)?|\d+(:\d{1,2}(:\d{1,2})?)?)$")
 _EXTRA_LINE = re.compile(r"^#SBATCH --[A-Za-z][A-Za-z0-9-]*(=[A-Za-z0-9_.,:/@%+=\-]+| [A-Za-z0-9_.,:/@%+=\-]+)?$")
+_MODULE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+/\-]{0,127}$")
+_PATH = re.compile(r"^/[A-Za-z0-9_.+/\-]{1,4000}$")
 _DOTTED = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.([A-Za-z_][A-Za-z0-9_]*|\d+))*$")
 
 Status = Literal["done", "failed", "missing", "queued"]
@@ -71,6 +74,8 @@ class SlurmOptions:
     max_concurrent: int | None = None  # the array's %M
     job_name: str | None = None
     extra: tuple[str, ...] = ()
+    modules: tuple[str, ...] = ()  # 'module load' before the run (names only)
+    python: str | None = None  # interpreter on the compute nodes; default: the submitting one
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,22 @@ def parse_slurm(raw: Any, where: str = "slurm") -> SlurmOptions:
     for i, line in enumerate(extra):
         check_extra_line(line, f"{where}.extra[{i}]")
     out["extra"] = tuple(extra)
+    modules = data.get("modules") or []
+    if isinstance(modules, str):
+        modules = [modules]
+    if not isinstance(modules, list):
+        raise SceneError(f"{where}.modules: must be a list of module names")
+    for i, m in enumerate(modules):
+        if not isinstance(m, str) or not _MODULE.match(m):
+            raise SceneError(f"{where}.modules[{i}]: {m!r} is not a module name "
+                             "(letters, digits, '_', '.', '+', '/', '-' only)")
+    out["modules"] = tuple(modules)
+    py = data.get("python")
+    if py is not None:
+        if not isinstance(py, str) or not py.startswith("/") or not _PATH.match(py):
+            raise SceneError(f"{where}.python: {py!r} must be an absolute path to a python "
+                             "(letters, digits, '_', '.', '+', '/', '-' only)")
+        out["python"] = py
     return SlurmOptions(**out)
 
 

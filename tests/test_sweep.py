@@ -106,6 +106,9 @@ def test_dotted_keys_create_missing_mappings_and_index_lists() -> None:
     ({"slurm": {"extra": ["echo hi"]}}, "refused"),
     ({"slurm": {"extra": ["#SBATCH --comment=`id`"]}}, "refused"),
     ({"slurm": {"extra": ["#SBATCH --array=0-99"]}}, "sets --array itself"),
+    ({"slurm": {"modules": ["gcc; reboot"]}}, "modules"),
+    ({"slurm": {"python": "python3"}}, "absolute path"),
+    ({"slurm": {"python": "/usr/bin/python3 -c 'import os'"}}, "absolute path"),
 ])
 def test_bad_sweep_files_are_refused_with_the_key_named(sections: dict[str, Any], match: str) -> None:
     with pytest.raises(SceneError, match=match):
@@ -184,8 +187,11 @@ def _sweep_for_script(tmp_path: Path, **slurm: Any) -> sw.Sweep:
 
 def test_script_contents(tmp_path: Path) -> None:
     sweep = _sweep_for_script(tmp_path, partition="short", account="proj-42", time="02:00:00",
-                              max_concurrent=2, tasks=4, extra=["#SBATCH --mem=2G"])
+                              max_concurrent=2, tasks=4, extra=["#SBATCH --mem=2G"],
+                              modules=["openmpi/4.1.5", "liggghts"], python="/opt/gf/bin/python")
     text = render_array_script(sweep, ["0000", "0002"], tmp_path / "idx.txt", np=1)
+    assert "module load openmpi/4.1.5\nmodule load liggghts\n" in text
+    assert "PYTHON=/opt/gf/bin/python" in text
     lines = text.splitlines()
     assert lines[0] == "#!/bin/bash"
     for want in ("#SBATCH --array=0-1%2", "#SBATCH --ntasks=4", "#SBATCH --partition=short",
