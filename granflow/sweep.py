@@ -35,6 +35,7 @@ import json
 import os
 import re
 import shlex
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -428,10 +429,15 @@ class Sweep:
         for p in self.points:
             if self.status(p) != "done":
                 continue
+            try:
+                results = flatten(read_results(p.run_dir))
+            except (GranflowError, OSError, ValueError) as err:
+                print(f"granflow: warning: point {p.tag}: results unreadable, left out of the table ({err})",
+                      file=sys.stderr)
+                continue
             row: dict[str, Any] = {"point": p.index, "scene_id": p.scene_id}
             for k in keys:
                 row.update(flatten({k: get_dotted(p.data, k)}))
-            results = flatten(read_results(p.run_dir))
             for k, v in results.items():
                 row[f"results.{k}" if k in row else k] = v
             row["run_dir"] = str(p.run_dir)

@@ -32,3 +32,5 @@ slurm:
   # partition: short
   # account: my-project
   # extra: ["#SBATCH --mem=2G"]
+  # modules: [openmpi]     # "module load" lines on the compute nodes
+  # python: /shared/granflow/.venv/bin/python
