@@ -163,27 +163,29 @@ class DrumScene:
         # surface tangent (pointing downslope) and outward normal in (u, v)
         tdown = math.cos(th) * hor - math.sin(th) * up_p
         nrm = math.sin(th) * hor + math.cos(th) * up_p
-        # random lattice orientation/offset in the (t, n) frame
-        phi = rng.uniform(0, math.pi / 2)
-        g = np.arange(-R / a - 2, R / a + 2)
-        gi, gj = np.meshgrid(g, g, indexing="ij")
-        p = np.column_stack([gi.ravel(), gj.ravel()]) * a + rng.uniform(0, a, 2)
-        rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
-        p = p @ rot.T
-        s_c, n_c = p[:, 0], p[:, 1]
         L = math.sqrt(max(R**2 - self.offset**2, 1e-12))
-        n_surf = self.offset + self.s_amp * np.clip(s_c / L, -1, 1) ** 3 - self.s_amp * np.clip(s_c / L, -1, 1)
         na = max(1, int(self.length / a))
         ks = np.arange(na) * a + rng.uniform(0, a) + self.axial_lo + d / 2
         ks = ks[ks < self.axial_lo + self.length - d / 2]
-        inside = (np.hypot(s_c, n_c) <= R - d / 2) & (n_c <= n_surf)
-        s_b, n_b = s_c[inside], n_c[inside]
+        g = np.arange(-R / a - 2, R / a + 2)
+        gi, gj = np.meshgrid(g, g, indexing="ij")
+        base = np.column_stack([gi.ravel(), gj.ravel()]) * a
+        Ss, Ns, As, Ds = [], [], [], []
         jit = 0.04 * d
-        S = np.repeat(s_b, ks.size) + rng.uniform(-jit, jit, s_b.size * ks.size)
-        N = np.repeat(n_b, ks.size) + rng.uniform(-jit, jit, s_b.size * ks.size)
-        A = np.tile(ks, s_b.size)
-        nsurf_b = np.repeat(n_surf[inside], ks.size)
-        depth = nsurf_b - N
+        for k_ax in ks:  # each axial layer: its own random in-plane lattice orientation and offset
+            phi = rng.uniform(0, math.pi / 2)
+            rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+            p = (base + rng.uniform(0, a, 2)) @ rot.T
+            s_c, n_c = p[:, 0], p[:, 1]
+            xx = np.clip(s_c / L, -1, 1)
+            n_surf = self.offset + self.s_amp * (xx**3 - xx)
+            inside = (np.hypot(s_c, n_c) <= R - d / 2) & (n_c <= n_surf)
+            m = int(inside.sum())
+            Ss.append(s_c[inside] + rng.uniform(-jit, jit, m))
+            Ns.append(n_c[inside] + rng.uniform(-jit, jit, m))
+            As.append(np.full(m, k_ax) + rng.uniform(-jit, jit, m))
+            Ds.append(n_surf[inside] - n_c[inside])
+        S, N, A, depth = (np.concatenate(v) for v in (Ss, Ns, As, Ds))
         # flyers: above the surface over the downstream half, 1..6 d up
         nf = int(self.flyer_fraction * S.size)
         if nf:

@@ -1,0 +1,508 @@
+"""Dynamic angle of repose, flowing layer and flow regime of a rotating drum (SI units).
+
+Geometry. The drum axis is one of x, y, z; the cross-section coordinates (u, v)
+are the remaining axes in cyclic order -- axis x: (y, z); axis y: (z, x);
+axis z: (x, y) -- and ``center`` is given in that order. Gravity (default -z for
+axis x or y, -y for axis z) is projected into the cross-section and defines
+"up"; (h, up) is the in-plane frame with h x up along +axis.
+
+Free surface (one definition by default, ``definition="half_packing"``): particles
+inside the axial range are projected into the cross-section and rotated into the
+frame of the chord (s along the surface, n along its outward normal, centre at the
+origin). In bins ``bin_width_d`` particle diameters wide along the central
+``central_fraction`` of the chord, the solid-fraction profile phi(n) is computed
+exactly for spheres (each sphere adds its cross-section area pi (r^2 - (n - n_i)^2)
+at height n); the surface is where phi, scanning upwards from 3 d below the
+current surface line, first drops below ``half_level`` x the bulk value (median phi
+between 2 d and 5 d below the line). A line is fitted through the bin surfaces,
+the chord frame is rotated onto it and the fit repeated until the rotation is
+below 1e-4 rad. Particles flying above the bed barely change phi, so they do not
+bias the surface. The alternative ``definition="percentile"`` takes the
+``percentile``-th percentile of particle-centre heights n per bin (optionally of
+particles with at least ``min_neighbours`` neighbours within
+``neighbour_cutoff_d`` d). See ``analysis/README.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from granflow.dumps import DumpSeries, Frame
+from granflow.errors import AnalysisError
+
+__all__ = ["PLANE_AXES", "ReposeResult", "SurfaceFit", "fit_free_surface", "repose_angle",
+           "repose_from_dumps", "correlated_mean"]
+
+#: in-plane axes (u, v) per drum axis: the order ``center`` is given in
+PLANE_AXES = {"x": ("y", "z"), "y": ("z", "x"), "z": ("x", "y")}
+REGIMES = ("rolling", "cascading", "cataracting", "centrifuging", "unknown")
+
+
+@dataclass
+class ReposeResult:
+    """Dynamic angle of repose [deg] with its standard error, flowing layer [m] and [d], regime."""
+
+    angle_deg: float
+    angle_stderr_deg: float | None
+    frames: int
+    per_frame_deg: list[float]
+    flowing_layer_m: float | None
+    flowing_layer_d: float | None
+    regime: str
+    diameter_m: float = 0.0
+    definition: str = "half_packing"
+    timesteps: list[int] = field(default_factory=list)
+    frames_skipped: int = 0
+    s_shape: float | None = None
+    airborne_fraction: float | None = None
+    centroid_offset: float | None = None  # median |centroid - axis| / R over frames
+    omega_rad_s: float | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict with the keys the pipeline stores."""
+        return {
+            "angle_deg": float(self.angle_deg),
+            "angle_stderr_deg": None if self.angle_stderr_deg is None else float(self.angle_stderr_deg),
+            "frames": int(self.frames),
+            "per_frame_deg": [float(a) for a in self.per_frame_deg],
+            "flowing_layer_m": None if self.flowing_layer_m is None else float(self.flowing_layer_m),
+            "flowing_layer_d": None if self.flowing_layer_d is None else float(self.flowing_layer_d),
+            "regime": self.regime,
+        }
+
+
+@dataclass
+class SurfaceFit:
+    """Free-surface line of one frame in the in-plane (h, up) frame centred on the drum axis [m].
+
+    ``tangent`` points down the slope, ``normal`` out of the bed; the line is
+    {x : x . normal = offset}. ``s``/``n``: bin centres and surface heights in the chord frame.
+    """
+
+    angle_deg: float
+    tangent: np.ndarray
+    normal: np.ndarray
+    offset: float
+    chord_half: float
+    s: np.ndarray
+    n: np.ndarray
+    iterations: int
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def correlated_mean(values: Sequence[float]) -> tuple[float, float | None]:
+    """Mean and standard error of a correlated series (e.g. per-frame angles).
+
+    Batch means with batch length floor(sqrt(N)): stderr = sd(batch means)/sqrt(B),
+    but never below the independent-sample value sd/sqrt(N). None if N < 2.
+    """
+    v = np.asarray(values, dtype=float)
+    n = v.size
+    if n == 0:
+        raise AnalysisError("no values to average")
+    mean = float(v.mean())
+    if n < 2:
+        return mean, None
+    naive = float(v.std(ddof=1) / math.sqrt(n))
+    b = int(math.isqrt(n))
+    B = n // b
+    if b < 2 or B < 2:
+        return mean, naive
+    bm = v[: B * b].reshape(B, b).mean(axis=1)
+    return mean, max(naive, float(bm.std(ddof=1) / math.sqrt(B)))
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def _plane_frame(axis: str, gravity_dir: Sequence[float] | None) -> tuple[int, int, int, np.ndarray, np.ndarray]:
+    """Axis index, in-plane indices (u, v) and the unit 'horizontal' and 'up' vectors in (u, v)."""
+    if axis not in PLANE_AXES:
+        raise AnalysisError(f"drum axis must be one of x, y, z, got {axis!r}")
+    ia = "xyz".index(axis)
+    iu, iv = ("xyz".index(c) for c in PLANE_AXES[axis])
+    if gravity_dir is None:
+        gravity_dir = (0.0, -1.0, 0.0) if axis == "z" else (0.0, 0.0, -1.0)
+    g = np.asarray(gravity_dir, dtype=float)
+    if g.shape != (3,) or not np.all(np.isfinite(g)) or np.linalg.norm(g) == 0:
+        raise AnalysisError(f"gravity direction must be 3 finite numbers, not all zero: {gravity_dir!r}")
+    gp = np.array([g[iu], g[iv]])
+    if np.linalg.norm(gp) < 0.5 * np.linalg.norm(g):
+        raise AnalysisError(f"gravity {tuple(g)} is (nearly) along the drum axis {axis}: no free surface to measure")
+    up = -gp / np.linalg.norm(gp)
+    hor = np.array([up[1], -up[0]])
+    return ia, iu, iv, hor, up
+
+
+def _phi_profile(n_i: np.ndarray, r_i: np.ndarray, grid: np.ndarray, area: float) -> np.ndarray:
+    """Solid fraction on ``grid`` of spheres at heights n_i (radii r_i) in a slab of cross-section ``area``."""
+    if n_i.size == 0:
+        return np.zeros_like(grid)
+    dn = grid[None, :] - n_i[:, None]
+    a = np.clip(r_i[:, None] ** 2 - dn * dn, 0.0, None)
+    return math.pi * a.sum(axis=0) / area
+
+
+def _neighbour_counts(P: np.ndarray, cand: np.ndarray, cutoff: float) -> np.ndarray:
+    """Number of neighbours within ``cutoff`` of each point P[cand] among all P (3-D, brute force in blocks)."""
+    out = np.zeros(cand.size, dtype=np.int64)
+    c2 = cutoff * cutoff
+    for k in range(0, cand.size, 512):
+        idx = cand[k:k + 512]
+        d2 = ((P[idx, None, :] - P[None, :, :]) ** 2).sum(axis=2)
+        out[k:k + 512] = (d2 <= c2).sum(axis=1) - 1
+    return out
+
+
+def _half_packing_heights(s: np.ndarray, n: np.ndarray, r: np.ndarray, edges: np.ndarray, line_n: float,
+                          R: float, axial_len: float, d: float, half_level: float, smooth_d: float) -> np.ndarray:
+    """Surface height per s-bin: where the smoothed solid fraction, scanned upwards from 3 d
+    below ``line_n``, first drops below ``half_level`` x bulk (bulk = median between 2 d and 5 d
+    below the line). Coordinates in the chord frame centred on the drum axis [m]; NaN if none."""
+    heights = np.full(edges.size - 1, np.nan)
+    step = d / 20
+    grid = np.arange(line_n - 6 * d, line_n + 4 * d, step)
+    sel = (n > grid[0] - d) & (n < grid[-1] + d)
+    which = np.digitize(s, edges) - 1
+    width = max(1, int(round(smooth_d * d / step)))
+    kern = np.ones(width) / width
+    profiles = []
+    for k in range(edges.size - 1):
+        m = sel & (which == k)
+        prof = _phi_profile(n[m], r[m], grid, (edges[k + 1] - edges[k]) * axial_len)
+        if width > 1:
+            prof = np.convolve(prof, kern, mode="same")
+        smax = max(abs(edges[k]), abs(edges[k + 1]))
+        n_wall = -math.sqrt(max(R * R - smax * smax, 0.0))
+        profiles.append((prof, grid > n_wall + 0.5 * d + 0.5 * smooth_d * d))
+    deep = (grid >= line_n - 5 * d) & (grid <= line_n - 2 * d)
+    vals = np.concatenate([p[deep & ins] for p, ins in profiles]) if profiles else np.empty(0)
+    if vals.size == 0:
+        return heights
+    phi_b = float(np.median(vals))
+    if phi_b <= 0:
+        return heights
+    level = half_level * phi_b
+    for k, (prof, inside) in enumerate(profiles):
+        start = np.nonzero(inside & (grid >= line_n - 3 * d))[0]
+        if start.size == 0:
+            continue
+        j0 = start[0]
+        below = np.nonzero(prof[j0:] < level)[0]
+        if below.size == 0 or below[0] == 0:
+            continue
+        j = j0 + below[0]
+        f0, f1 = prof[j - 1], prof[j]
+        heights[k] = grid[j - 1] + (f0 - level) / (f0 - f1) * step
+    return heights
+
+
+def fit_free_surface(pq: np.ndarray, r: np.ndarray, axial: np.ndarray, R: float, axial_len: float, d: float, *,
+                     definition: str = "half_packing", central_fraction: float = 0.6, bin_width_d: float = 3.0,
+                     half_level: float = 0.5, percentile: float = 99.0, min_neighbours: int = 3,
+                     neighbour_cutoff_d: float = 1.2, smooth_d: float = 1.0, max_iter: int = 8) -> SurfaceFit | None:
+    """Fit the free-surface line of one frame (pure).
+
+    ``pq``: (N, 2) particle centres in the (h, up) frame relative to the drum axis [m];
+    ``r`` radii [m]; ``axial`` axial coordinates [m] (for neighbour counts); ``R`` drum
+    radius [m]; ``axial_len`` length of the axial range used [m]; ``d`` diameter [m].
+    Returns None when no free surface can be found (empty, centrifuged or full drum).
+    """
+    if definition not in ("half_packing", "percentile"):
+        raise AnalysisError(f"free-surface definition must be 'half_packing' or 'percentile', got {definition!r}")
+    if pq.shape[0] < 20:
+        return None
+    c = pq.mean(axis=0)
+    if np.linalg.norm(c) < 0.05 * R:
+        return None
+    normal = -c / np.linalg.norm(c)
+    tangent = np.array([normal[1], -normal[0]])
+    P3 = np.column_stack([pq, axial]) if min_neighbours > 0 else None
+    offset: float | None = None
+    s_b = n_b = np.empty(0)
+    for it in range(max_iter + 1):
+        s = pq @ tangent
+        n = pq @ normal
+        if offset is None:  # first pass: one wide bin around the chord middle
+            edges = np.array([-0.3 * R, 0.3 * R])
+            line_n = float(np.percentile(n[np.abs(s) < 0.3 * R], 90)) if np.any(np.abs(s) < 0.3 * R) else None
+            if line_n is None:
+                return None
+        else:
+            if abs(offset) >= R - d:
+                return None
+            L = math.sqrt(R * R - offset * offset)
+            half = central_fraction * L
+            nb = max(3, int(2 * half / (bin_width_d * d)))
+            edges = np.linspace(-half, half, nb + 1)
+            line_n = offset
+        centres = 0.5 * (edges[:-1] + edges[1:])
+        heights = np.full(centres.size, np.nan)
+        which = np.digitize(s, edges) - 1
+        if definition == "half_packing":
+            heights = _half_packing_heights(s, n, r, edges, line_n, R, axial_len, d, half_level, smooth_d)
+        else:
+            for k in range(centres.size):
+                m = np.nonzero(which == k)[0]
+                if min_neighbours > 0 and m.size:
+                    near = m[n[m] > line_n - 4 * d]
+                    cnt = _neighbour_counts(P3, near, neighbour_cutoff_d * d)
+                    m = np.concatenate([m[n[m] <= line_n - 4 * d], near[cnt >= min_neighbours]])
+                if m.size >= 5:
+                    heights[k] = float(np.percentile(n[m], percentile))
+        ok = np.isfinite(heights)
+        if offset is None:
+            if not ok.any():
+                return None
+            offset = float(heights[ok][0])
+            continue
+        if ok.sum() < 3:
+            return None
+        b, a = np.polyfit(centres[ok], heights[ok], 1)
+        s_b, n_b = centres[ok], heights[ok]
+        rot = math.atan(b)
+        norm = math.hypot(1.0, b)
+        tangent, normal = (tangent + b * normal) / norm, (normal - b * tangent) / norm
+        offset = a / norm
+        if abs(rot) < 1e-4:
+            break
+    down = tangent if tangent[1] < 0 else -tangent
+    if down is not tangent:  # keep (s, n) right-handed with s pointing down-slope
+        s_b = -s_b[::-1]
+        n_b = n_b[::-1]
+    angle = math.degrees(math.atan2(abs(down[1]), abs(down[0])))
+    L = math.sqrt(max(R * R - offset * offset, 0.0))
+    return SurfaceFit(angle, down, normal, float(offset), L, s_b, n_b, it)
+
+
+# --------------------------------------------------------------------------- per-frame extras
+
+
+def _s_shape(pq: np.ndarray, r: np.ndarray, fit: SurfaceFit, R: float, axial_len: float, d: float,
+             half_level: float, smooth_d: float) -> float | None:
+    """Max deviation of a cubic from a line through the surface over |s| <= 0.8 L, per chord length (2L)."""
+    L = fit.chord_half
+    half = 0.8 * L
+    nb = max(6, int(2 * half / (2 * d)))
+    edges = np.linspace(-half, half, nb + 1)
+    tangent = np.array([fit.normal[1], -fit.normal[0]])
+    h = _half_packing_heights(pq @ tangent, pq @ fit.normal, r, edges, fit.offset, R, axial_len, d,
+                              half_level, smooth_d)
+    cs = 0.5 * (edges[:-1] + edges[1:])
+    ok = np.isfinite(h)
+    if ok.sum() < 6:
+        return None
+    cub = np.polyval(np.polyfit(cs[ok], h[ok], 3), cs[ok])
+    lin = np.polyval(np.polyfit(cs[ok], h[ok], 1), cs[ok])
+    return float(np.max(np.abs(cub - lin)) / (2 * L))
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def _axial_range(frames_axial: list[np.ndarray], r_med: float, end_margin_d: float) -> tuple[float, float]:
+    lo = min(float(a.min()) for a in frames_axial if a.size) - r_med
+    hi = max(float(a.max()) for a in frames_axial if a.size) + r_med
+    m = end_margin_d * 2 * r_med
+    if hi - lo <= 2 * m:
+        raise AnalysisError(f"drum is only {hi - lo:.3g} m long: nothing left after {end_margin_d} d at each end")
+    return lo + m, hi - m
+
+
+def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], radius: float, *,
+                 axial_range: tuple[float, float] | None = None, gravity_dir: Sequence[float] | None = None,
+                 definition: str = "half_packing", central_fraction: float = 0.6, bin_width_d: float = 3.0,
+                 half_level: float = 0.5, percentile: float = 99.0, min_neighbours: int = 3,
+                 neighbour_cutoff_d: float = 1.2, smooth_d: float = 1.0, end_margin_d: float = 2.0, diameter: float | None = None,
+                 omega: float | None = None, froude: float | None = None, layer_method: str = "lab_zero",
+                 layer_fraction: float = 0.1, layer_bin_d: float = 3.0, airborne_d: float = 2.0,
+                 s_shape_threshold: float = 0.006, cataract_airborne: float = 0.05) -> ReposeResult:
+    """Dynamic angle of repose [deg] of a rotating drum from dump frames.
+
+    ``axis``: drum axis 'x'|'y'|'z'; ``center``: the axis position in the cross-section,
+    in the order of :data:`PLANE_AXES` (axis x: (y, z); y: (z, x); z: (x, y)) [m];
+    ``radius``: drum radius R [m]; ``axial_range`` (lo, hi) [m] along the axis, default
+    the particles' axial extent less ``end_margin_d`` diameters at each end wall.
+    Free-surface knobs: see the module docstring. Flowing layer (needs vx, vy, vz):
+    pooled over frames, particles within ``layer_bin_d`` d of the chord middle, mean
+    down-slope velocity in depth bins of d/2; ``layer_method="lab_zero"``: depth where
+    the lab-frame velocity first changes sign; ``"relative"``: depth where the velocity
+    relative to solid-body rotation (``omega`` [rad/s] about +axis, fitted to particles
+    near the wall if None) falls below ``layer_fraction`` of its surface value.
+    Regime: centrifuging if no surface is found in most frames and the particles' centroid
+    sits within 0.05 R of the axis (a ring on the wall), or ``froude`` >= 1; else
+    cataracting if the airborne fraction (particles > ``airborne_d`` d above the
+    surface line) exceeds ``cataract_airborne``; else cascading if the surface's S-shape
+    (max cubic-minus-line deviation per chord length) exceeds ``s_shape_threshold``;
+    else rolling. Slumping (intermittent avalanches) is not detected.
+    """
+    if radius <= 0:
+        raise AnalysisError(f"drum radius must be > 0, got {radius}")
+    if len(center) != 2:
+        raise AnalysisError(f"drum centre needs 2 coordinates ({', '.join(PLANE_AXES.get(axis, ('u', 'v')))}), got {len(center)}")
+    if not 0 < central_fraction <= 1:
+        raise AnalysisError(f"central_fraction must be in (0, 1], got {central_fraction}")
+    if layer_method not in ("lab_zero", "relative"):
+        raise AnalysisError(f"layer_method must be 'lab_zero' or 'relative', got {layer_method!r}")
+    ia, iu, iv, hor, up = _plane_frame(axis, gravity_dir)
+    M = np.vstack([hor, up])  # (u, v) -> (h, up)
+    cu, cv = float(center[0]), float(center[1])
+    vel_names = ("vx", "vy", "vz")
+
+    # pass 1: gather what each frame needs (positions in-plane, radii, velocities)
+    data = []
+    for fr in frames:
+        if fr.natoms == 0:
+            data.append((fr.timestep, None))
+            continue
+        xyz = fr.positions()
+        if fr.has("radius"):
+            r = fr.column("radius").copy()
+        elif diameter is not None:
+            r = np.full(fr.natoms, diameter / 2)
+        else:
+            raise AnalysisError(f"{fr.source}: timestep {fr.timestep}: no 'radius' column; give the particle diameter")
+        vel = np.column_stack([fr.column(c) for c in vel_names]) if fr.has(*vel_names) else None
+        data.append((fr.timestep, (xyz, r, vel)))
+    used = [x for x in data if x[1] is not None]
+    if not used:
+        raise AnalysisError("no frames with particles")
+    r_all = np.concatenate([x[1][1] for x in used])
+    d = float(diameter if diameter is not None else 2 * np.median(r_all))
+    if axial_range is None:
+        axial_range = _axial_range([x[1][0][:, ia] for x in used], d / 2, end_margin_d)
+    a_lo, a_hi = axial_range
+    if a_hi <= a_lo:
+        raise AnalysisError(f"empty axial range {axial_range}")
+
+    angles, steps, fits = [], [], []
+    skipped = 0
+    s_shapes, airborne, wallfrac = [], [], []
+    layer_samples: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+    for ts, item in data:
+        if item is None:
+            skipped += 1
+            continue
+        xyz, r, vel = item
+        keep = (xyz[:, ia] >= a_lo) & (xyz[:, ia] <= a_hi)
+        uv = np.column_stack([xyz[keep, iu] - cu, xyz[keep, iv] - cv])
+        pq = uv @ M.T
+        rk = r[keep]
+        if pq.shape[0]:
+            wallfrac.append(float(np.linalg.norm(pq.mean(axis=0)) / radius))
+        fit = fit_free_surface(pq, rk, xyz[keep, ia], radius, a_hi - a_lo, d, definition=definition,
+                               central_fraction=central_fraction, bin_width_d=bin_width_d, half_level=half_level,
+                               percentile=percentile, min_neighbours=min_neighbours,
+                               neighbour_cutoff_d=neighbour_cutoff_d, smooth_d=smooth_d)
+        if fit is None:
+            skipped += 1
+            continue
+        angles.append(fit.angle_deg)
+        steps.append(ts)
+        fits.append(fit)
+        n_rel = pq @ fit.normal - fit.offset
+        airborne.append(float(np.mean(n_rel > airborne_d * d)))
+        ss = _s_shape(pq, rk, fit, radius, a_hi - a_lo, d, half_level, smooth_d)
+        if ss is not None:
+            s_shapes.append(ss)
+        if vel is not None:
+            vuv = np.column_stack([vel[keep, iu], vel[keep, iv]])
+            layer_samples.append((pq, vuv @ M.T, n_rel, uv))
+
+    wall = float(np.median(wallfrac)) if wallfrac else None  # centroid offset / R: ~0 for a ring on the wall
+    ring = (wall is not None and wall < 0.05) or (froude is not None and froude >= 1)
+    if not angles:
+        regime = "centrifuging" if ring else "unknown"
+        raise AnalysisError(f"no free surface found in any of {len(data)} frames (regime looks {regime})")
+    mean, se = correlated_mean(angles)
+    s_shape = float(np.median(s_shapes)) if s_shapes else None
+    air = float(np.mean(airborne))
+    if skipped > len(data) / 2 and ring:
+        regime = "centrifuging"
+    elif air > cataract_airborne:
+        regime = "cataracting"
+    elif s_shape is not None and s_shape > s_shape_threshold:
+        regime = "cascading"
+    elif s_shape is None:
+        regime = "unknown"
+    else:
+        regime = "rolling"
+
+    layer_m = None
+    w_est = None
+    if layer_samples and len(layer_samples) == len(fits):
+        layer_m, w_est = _flowing_layer(layer_samples, fits, d, radius, layer_method=layer_method,
+                                        layer_fraction=layer_fraction, layer_bin_d=layer_bin_d, omega=omega)
+    return ReposeResult(
+        angle_deg=mean, angle_stderr_deg=se, frames=len(angles), per_frame_deg=angles,
+        flowing_layer_m=layer_m, flowing_layer_d=None if layer_m is None else layer_m / d,
+        regime=regime, diameter_m=d, definition=definition, timesteps=[int(t) for t in steps],
+        frames_skipped=skipped, s_shape=s_shape, airborne_fraction=air, centroid_offset=wall, omega_rad_s=w_est,
+    )
+
+
+def _flowing_layer(samples, fits: list[SurfaceFit], d: float, R: float, *, layer_method: str,
+                   layer_fraction: float, layer_bin_d: float, omega: float | None) -> tuple[float | None, float | None]:
+    """Flowing-layer thickness [m] at the chord middle, pooled over frames, and the omega used [rad/s]."""
+    depths, us, usb = [], [], []
+    w_num = w_den = 0.0
+    for (pq, vpq, n_rel, _uv), fit in zip(samples, fits):
+        s = pq @ fit.tangent
+        mid = np.abs(s) <= layer_bin_d * d
+        depth = -n_rel
+        u = vpq @ fit.tangent  # down-slope component
+        depths.append(depth[mid])
+        us.append(u[mid])
+        # omega x r (about +axis, (h, up) right-handed) projected on the down-slope tangent
+        sb_dir = np.column_stack([-pq[:, 1], pq[:, 0]]) @ fit.tangent
+        usb.append(sb_dir[mid])
+        rho2 = (pq ** 2).sum(axis=1)
+        wall = (np.sqrt(rho2) > 0.8 * R) & (depth > max(4 * d, 0.5 * (R + fit.offset)))  # passive bed
+        cross = pq[:, 0] * vpq[:, 1] - pq[:, 1] * vpq[:, 0]
+        w_num += float(cross[wall].sum())
+        w_den += float(rho2[wall].sum())
+    depth = np.concatenate(depths)
+    u = np.concatenate(us)
+    w = omega if omega is not None else (w_num / w_den if w_den > 0 else None)
+    if layer_method == "relative":
+        if w is None:
+            return None, None
+        u = u - w * np.concatenate(usb)
+    edges = np.arange(-0.5 * d, 2 * R, 0.5 * d)
+    k = np.digitize(depth, edges) - 1
+    nb = edges.size - 1
+    cnt = np.bincount(k[(k >= 0) & (k < nb)], minlength=nb)
+    tot = np.bincount(k[(k >= 0) & (k < nb)], weights=u[(k >= 0) & (k < nb)], minlength=nb)
+    good = cnt >= 5
+    if good.sum() < 3:
+        return None, w
+    zc = 0.5 * (edges[:-1] + edges[1:])[good]
+    um = tot[good] / cnt[good]
+    first = np.nonzero(zc >= 0)[0]
+    if first.size == 0 or um[first[0]] <= 0:
+        return None, w
+    j0 = first[0]
+    thresh = 0.0 if layer_method == "lab_zero" else layer_fraction * um[j0]
+    below = np.nonzero(um[j0:] <= thresh)[0]
+    if below.size == 0:
+        return None, w
+    j = j0 + below[0]
+    z = zc[j - 1] + (um[j - 1] - thresh) / (um[j - 1] - um[j]) * (zc[j] - zc[j - 1])
+    return float(max(z, 0.0)), w
+
+
+def repose_from_dumps(paths, axis: str, center: Sequence[float], radius: float, *, start: int | None = None,
+                      stop: int | None = None, step: int | None = None, progress: bool = False,
+                      **kw) -> ReposeResult:
+    """:func:`repose_angle` on the frames ``start:stop:step`` of dump file(s) (path, glob or list)."""
+    series = DumpSeries(paths, progress=progress)
+    if len(series) == 0:
+        raise AnalysisError(f"{paths}: no complete frames")
+    return repose_angle(series.iter(start, stop, step), axis, center, radius, **kw)
