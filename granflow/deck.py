@@ -136,6 +136,7 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "discharge_chunk": plan.discharge_chunk,
             "discharge_max_chunks": plan.discharge_max_chunks,
             "discharge_end_count": plan.discharge_end_count,
+            "early_stop": scene.run.discharge.target_rel_error is not None,
         })
     else:
         d = parts.d_max
@@ -154,6 +155,9 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "froude": fmt(plan.froude),
             "spinup_steps": plan.spinup_steps,
             "rotate_steps": plan.rotate_steps,
+            "rotate_chunk": plan.rotate_chunk,
+            "rotate_max_chunks": plan.rotate_max_chunks,
+            "early_stop": scene.run.rotate.target_stderr_deg is not None,
         })
     return ctx
 

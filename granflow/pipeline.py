@@ -7,6 +7,7 @@ import platform
 import socket
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,10 +17,19 @@ import yaml
 from . import __version__, geometry, paths, results, rundir
 from .deck import deck_context, render_deck
 from .errors import GranflowError
+from .earlystop import EarlyStop
 from .plan import Plan, make_plan
 from .scene import Scene
 
 DECK_NAME = {"liggghts": "in.liggghts", "lammps": "in.lammps"}
+#: Engine warnings that are part of normal operation (insertion in rounds) and not shown.
+EXPECTED_WARNINGS = ("Less insertions than requested",)
+
+
+class EngineWarning(UserWarning):
+    """A warning the engine printed (timestep checks, lost atoms, ...)."""
+
+
 LOG_NAME = {"liggghts": "log.liggghts", "lammps": "log.lammps"}
 
 
@@ -117,10 +127,14 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
         rendered = render(scene, run_dir)
         engine = _engine(scene)
         started = time.time()
+        stopper = EarlyStop(scene, rendered.plan, run_dir)
         try:
             er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
                                  total_steps=_max_steps(rendered.plan, scene), progress=progress,
-                                 timeout=timeout)
+                                 timeout=timeout, watch=stopper)
+            for w in er.warnings:
+                if not any(x in w for x in EXPECTED_WARNINGS):
+                    warnings.warn(f"{scene.engine}: {w}", EngineWarning, stacklevel=2)
             (run_dir / "engine.txt").write_text(er.version + "\n")
             t_an = time.monotonic()
             res = results.analyse(scene, rendered.plan, run_dir)
@@ -144,6 +158,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "analysis_time_s": analysis_s,
             "steps": er.steps,
             "engine_warnings": er.warnings,
+            "early_stop": stopper.stopped,
             "started": started,
             "ended": time.time(),
             "granflow_version": __version__,

@@ -53,6 +53,8 @@ class Plan:
     froude: float = 0.0
     spinup_steps: int = 0
     rotate_steps: int = 0
+    rotate_chunk: int = 0
+    rotate_max_chunks: int = 0
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
@@ -124,11 +126,14 @@ def make_plan(scene: Scene) -> Plan:
     ylo, yhi = (-half, half) if periodic else (-half - margin, half + margin)
     r = geo.radius
     box = (-r - margin, r + margin, ylo, yhi, -r - margin, r + margin)
+    dump_every = common["dump_every"]
+    rot_chunk = dump_every * 5  # early-stop checks every 5 frames
+    rot_chunks = max(1, int(math.ceil(steps(run.rotate.duration, dt) / rot_chunk)))
     v_exp = max(omega * r, math.sqrt(g * d_max)) * 3  # wall speed, avalanches a few times faster
     return Plan(**common, skin=_skin(v_exp, dt, d_max), box=box, periodic_axis=periodic,
                 omega=omega, period=2 * math.pi / omega, froude=fr,
                 spinup_steps=steps(run.rotate.spinup, dt) if run.rotate.spinup > 0 else 0,
-                rotate_steps=steps(run.rotate.duration, dt))
+                rotate_steps=rot_chunk * rot_chunks, rotate_chunk=rot_chunk, rotate_max_chunks=rot_chunks)
 
 
 def _fill_count(scene: Scene, v_particle: float) -> int:

@@ -209,11 +209,18 @@ class DischargePhase(_Strict):
     #: Stop once fewer than this fraction of the particles are left.
     end_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.1
     record_interval: Positive = 0.005  # s between massflow table rows
+    #: Stop once the steady mass rate's standard error is below this fraction of it
+    #: (null: run until end_fraction or duration).
+    target_rel_error: Annotated[float, Field(gt=0, lt=1)] | None = 0.02
+    min_duration: NonNegative = 0.3  # s of discharge before early stopping is considered
 
 
 class RotatePhase(_Strict):
     spinup: NonNegative = 0.5  # s of rotation before the analysed window
-    duration: Positive = 1.0  # s analysed
+    duration: Positive = 1.0  # s analysed (the longest, with early stopping)
+    #: Stop once the running angle's standard error is below this [deg] (null: full duration).
+    target_stderr_deg: Positive | None = None
+    min_frames: Annotated[int, Field(ge=3)] = 10  # frames before early stopping is considered
 
 
 DEFAULT_DUMP_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", "mass")

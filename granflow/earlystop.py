@@ -1,0 +1,93 @@
+"""End a run once its answer is known: a watcher that reads the outputs while the engine runs.
+
+The deck includes ``control.in`` in its measuring loop; the watcher rewrites it with
+``gf_stop = 1`` once the hopper's steady rate has a relative standard error below
+``run.discharge.target_rel_error``, or the drum's running angle a standard error below
+``run.rotate.target_stderr_deg``. The engine then leaves the loop and finishes cleanly.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from pathlib import Path
+
+from .errors import GranflowError
+from .plan import Plan
+from .rundir import atomic_write_text
+from .scene import Hopper, Scene
+
+CONTROL = "control.in"
+
+
+def write_control(run_dir: Path, stop: bool) -> None:
+    atomic_write_text(run_dir / CONTROL, f"variable gf_stop equal {1 if stop else 0}\n")
+
+
+class EarlyStop:
+    """Callable watch hook for the engine runners (``watch(state)``)."""
+
+    def __init__(self, scene: Scene, plan: Plan, run_dir: Path, every_s: float = 2.0) -> None:
+        self.scene, self.plan, self.run_dir = scene, plan, run_dir
+        self.every_s = every_s
+        self._next = 0.0
+        self.stopped: dict | None = None
+        write_control(run_dir, False)
+
+    @property
+    def enabled(self) -> bool:
+        if isinstance(self.scene.geometry, Hopper):
+            return self.scene.run.discharge.target_rel_error is not None
+        return self.scene.run.rotate.target_stderr_deg is not None
+
+    def __call__(self, state) -> None:
+        if self.stopped is not None or not self.enabled:
+            return
+        now = time.monotonic()
+        if now < self._next:
+            return
+        self._next = now + self.every_s
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                verdict = self._hopper(state) if isinstance(self.scene.geometry, Hopper) else self._tumbler(state)
+            except (GranflowError, ValueError, OSError, StopIteration):
+                verdict = None
+        if verdict is not None:
+            self.stopped = verdict
+            write_control(self.run_dir, True)
+
+    def _hopper(self, state) -> dict | None:
+        if state.phase != "discharge":
+            return None
+        from .flowrate import read_massflow, discharge_rate
+
+        run = self.scene.run.discharge
+        tab = read_massflow(self.run_dir / "massflow.txt")
+        if len(tab.time) < 20 or tab.time[-1] < run.min_duration:
+            return None
+        res = discharge_rate(tab.time, tab.mass, tab.count)
+        if res.mass_rate_kg_s and res.mass_rate_stderr_kg_s is not None:
+            rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
+            if rel < run.target_rel_error:
+                return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error}",
+                        "discharge_time_s": float(tab.time[-1])}
+        return None
+
+    def _tumbler(self, state) -> dict | None:
+        if state.phase != "measure":
+            return None
+        from .repose import repose_angle
+        from .dumps import read_frames
+
+        rot = self.scene.run.rotate
+        files = sorted((self.run_dir / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+        files = files[:-1]  # the newest may still be being written
+        if len(files) < rot.min_frames:
+            return None
+        res = repose_angle(read_frames(files), "y", (0.0, 0.0), self.scene.geometry.radius,
+                           omega=self.plan.omega, froude=self.plan.froude)
+        if res.angle_stderr_deg is not None and res.angle_stderr_deg < rot.target_stderr_deg:
+            return {"reason": f"angle stderr {res.angle_stderr_deg:.3g} deg < {rot.target_stderr_deg}",
+                    "frames": len(files)}
+        return None
