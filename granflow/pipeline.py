@@ -19,6 +19,7 @@ from .deck import deck_context, render_deck
 from .errors import GranflowError
 from .earlystop import EarlyStop
 from .plan import Plan, make_plan
+from .stability import StabilityWatch
 from .scene import Scene
 
 DECK_NAME = {"liggghts": "in.liggghts", "lammps": "in.lammps"}
@@ -128,10 +129,15 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
         engine = _engine(scene)
         started = time.time()
         stopper = EarlyStop(scene, rendered.plan, run_dir)
+        stability = StabilityWatch(scene, rendered.plan)
+
+        def watch(state) -> None:
+            stability(state)
+            stopper(state)
         try:
             er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
                                  total_steps=_max_steps(rendered.plan, scene), progress=progress,
-                                 timeout=timeout, watch=stopper)
+                                 timeout=timeout, watch=watch)
             for w in er.warnings:
                 if not any(x in w for x in EXPECTED_WARNINGS):
                     warnings.warn(f"{scene.engine}: {w}", EngineWarning, stacklevel=2)

@@ -71,7 +71,7 @@ class LogFollower:
             return
         tok = line.split()
         if tok[0] == "Step":
-            s.columns = tok
+            s.columns = _dedupe(tok)
             return
         if s.columns and len(tok) == len(s.columns) and _is_int(tok[0]):
             try:
@@ -81,6 +81,20 @@ class LogFollower:
             s.step = int(tok[0])
         elif line.startswith("Loop time"):
             s.columns = []
+
+
+def _dedupe(names: list[str]) -> list[str]:
+    """Repeated header names (LIGGGHTS prints 'ts_check' for f_ts_check[1..3]) become name[k]."""
+    counts = {n: names.count(n) for n in names}
+    seen: dict[str, int] = {}
+    out = []
+    for n in names:
+        if counts[n] > 1:
+            seen[n] = seen.get(n, 0) + 1
+            out.append(f"{n}[{seen[n]}]")
+        else:
+            out.append(n)
+    return out
 
 
 def _is_int(t: str) -> bool:

@@ -1,0 +1,68 @@
+"""Detect a run going wrong while it runs, and stop it with a named error.
+
+Signs read from the engine's thermo rows: kinetic energy beyond what gravity and
+the drum can supply (energy growing without a source), particles lost through
+walls (the count drops outside the discharge), the timestep check turning into a
+violation (dt above the Hertz time, or particles crossing the neighbour skin in
+one step). NaN/inf in any column is caught by the runner itself.
+"""
+
+from __future__ import annotations
+
+from .errors import BlowUpError
+from .plan import Plan
+from .scene import Hopper, Scene
+
+#: Margin on the largest physically available kinetic energy.
+KE_MARGIN = 3.0
+
+
+def kinetic_energy_bound(scene: Scene, plan: Plan) -> float:
+    """Largest kinetic energy [J] the scene can physically reach, times KE_MARGIN.
+
+    Hopper: every particle falling from the silo top to the outlet.
+    Drum: every particle falling the drum diameter plus moving at twice the wall speed.
+    """
+    m_total = plan.n_particles * plan.m_mean
+    if isinstance(scene.geometry, Hopper):
+        e = m_total * plan.g * (plan.silo_top - plan.outlet_z)
+    else:
+        r = scene.geometry.radius
+        e = m_total * (plan.g * 2 * r + 0.5 * (2 * plan.omega * r) ** 2)
+    return KE_MARGIN * e
+
+
+class StabilityWatch:
+    """Watch hook: raises BlowUpError when the run goes numerically wrong."""
+
+    def __init__(self, scene: Scene, plan: Plan) -> None:
+        self.scene, self.plan = scene, plan
+        self.ke_max = kinetic_energy_bound(scene, plan)
+        self.atoms_after_fill: int | None = None
+        self.hopper = isinstance(scene.geometry, Hopper)
+
+    def __call__(self, state) -> None:
+        row = state.last_row
+        if not row:
+            return
+        ke = row.get("ke_t", row.get("c_ke_t"))
+        if ke is not None and ke > self.ke_max:
+            raise BlowUpError(f"numerical blow-up at step {state.step}: kinetic energy {ke:.3g} J exceeds "
+                              f"{self.ke_max:.3g} J, {KE_MARGIN:g}x what gravity and the walls can supply "
+                              f"(timestep {self.plan.timestep_fraction:.0%} of the Rayleigh time too large?)")
+        dt_hertz = row.get("ts_check[2]")
+        if dt_hertz is not None and dt_hertz > 1.0:
+            raise BlowUpError(f"timestep violation at step {state.step}: dt is {dt_hertz:.2f} x the Hertz "
+                              "contact time, contacts are not resolved")
+        skin = row.get("ts_check[3]")
+        if skin is not None and skin > 1.0:
+            raise BlowUpError(f"timestep violation at step {state.step}: particles travel {skin:.2f} x the "
+                              "neighbour skin in one step, contacts are missed")
+        atoms = row.get("Atoms")
+        if atoms is None:
+            return
+        if state.phase in ("settle", "rotate", "measure") and self.atoms_after_fill is None:
+            self.atoms_after_fill = int(atoms)
+        if self.atoms_after_fill is not None and state.phase != "discharge" and atoms < self.atoms_after_fill:
+            raise BlowUpError(f"particles lost through the walls at step {state.step}: {int(atoms)} left of "
+                              f"{self.atoms_after_fill} (overlaps too deep or timestep too large)")
