@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from granflow.engines import EngineRun
+from granflow.engines.logwatch import LogFollower
 from granflow.errors import BlowUpError, EngineError, EngineNotFound, GranflowError
 
 __all__ = [
@@ -53,17 +55,6 @@ __all__ = [
 WATCH_FIX_ID = "granflow_watch"
 _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 _LOOP_COMMANDS = frozenset({"label", "jump", "next"})
-
-
-@dataclass
-class EngineRun:
-    """What one engine invocation did. ``wall_time_s`` in seconds."""
-
-    exit_status: int
-    wall_time_s: float
-    version: str
-    command: list[str]
-    log_path: Path
 
 
 @dataclass(frozen=True)
@@ -383,8 +374,10 @@ def _check_finite(s: Sample) -> None:
 class _InProcess:
     """Feeds one deck to a live LAMMPS instance, command by command."""
 
-    def __init__(self, lmp: Any, *, watch: Watch | None, progress: _Progress, every: int) -> None:
+    def __init__(self, lmp: Any, *, watch: Watch | None, progress: _Progress, every: int,
+                 deadline: float | None = None) -> None:
         self.lmp = lmp
+        self.deadline = deadline
         self.watch = watch
         self.progress = progress
         self.every = every
@@ -392,6 +385,7 @@ class _InProcess:
         self.step0 = 0  # timestep at the start of the current run
         self.base = 0   # progress count at the start of the current run
         self.soft_stop = False
+        self.preset_total = False
 
     def sample(self, step: int, nlocal: int) -> Sample:
         import numpy as np  # noqa: PLC0415
@@ -418,6 +412,8 @@ class _InProcess:
             self.progress.to(self.base + step - self.step0)
             if self.failure is not None:
                 return
+            if self.deadline is not None and time.monotonic() > self.deadline:
+                raise EngineError(f"LAMMPS: time limit reached at step {step}")
             s = self.sample(step, nlocal)
             _check_finite(s)
             if self.watch is not None and self.watch(s):
@@ -439,7 +435,8 @@ class _InProcess:
         self.ensure_watch_fix()
         step0 = int(lmp.extract_global("ntimestep"))
         expanded = lmp.expand(cmd) or cmd
-        self.progress.add_total(_run_length(expanded, step0))
+        if not self.preset_total:
+            self.progress.add_total(_run_length(expanded, step0))
         self.step0, self.base = step0, self.progress.done
         lmp.command(cmd)
         self.progress.to(self.base + int(lmp.extract_global("ntimestep")) - step0)
@@ -450,8 +447,23 @@ class _InProcess:
             lmp.command("timer timeout off")
 
 
+_QUIT_IN_IF = re.compile(r'"quit(\s+(-?\d+))?\s*"')
+QUIT_VARIABLE = "granflow_quit"
+
+
+def _emulate_quit(cmd: str) -> str:
+    """In-process, ``quit`` would end Python itself: turn it into setting a variable."""
+    words = cmd.split()
+    if words and words[0] == "quit":
+        return f"variable {QUIT_VARIABLE} string {words[1] if len(words) > 1 else 0}"
+    if words and words[0] == "if":
+        return _QUIT_IN_IF.sub(lambda m: f'"variable {QUIT_VARIABLE} string {m.group(2) or 0}"', cmd)
+    return cmd
+
+
 def _run_in_process(deck: Path, workdir: Path, log_path: Path, *, progress: bool, watch: Watch | None,
-                    every: int, variables: Mapping[str, Any] | None) -> tuple[int, list[str]]:
+                    every: int, variables: Mapping[str, Any] | None, total_steps: int | None,
+                    timeout: float | None) -> tuple[int, list[str]]:
     text = deck.read_text()
     commands = split_commands(text)
     cmdargs = ["-log", str(log_path), "-screen", "none", "-nocite", *_var_args(variables)]
@@ -459,20 +471,31 @@ def _run_in_process(deck: Path, workdir: Path, log_path: Path, *, progress: bool
     loops = any(_first_word(c) in _LOOP_COMMANDS for _, c in commands)
     lmp = _open(cmdargs)
     bar = _Progress(progress, deck.name)
+    if total_steps:
+        bar.add_total(total_steps)
+    status = 0
     try:
         with _chdir(workdir):
             if loops:
                 # label/jump need LAMMPS' own file reader: no live callback, no progress
                 _guard(lmp, deck, 0, f"include {deck}", lambda: lmp.file(str(deck)))
                 return 0, command
-            runner = _InProcess(lmp, watch=watch, progress=bar, every=every)
+            deadline = None if timeout is None else time.monotonic() + timeout
+            runner = _InProcess(lmp, watch=watch, progress=bar, every=every, deadline=deadline)
+            runner.preset_total = bool(total_steps)
             for lineno, cmd in commands:
                 word = _first_word(cmd)
+                cmd = _emulate_quit(cmd)
                 if word == "run":
                     _guard(lmp, deck, lineno, cmd, lambda c=cmd: runner.run_command(c))
                 else:
+                    if word == "if":
+                        runner.ensure_watch_fix()  # an if-branch may run
                     _guard(lmp, deck, lineno, cmd, lambda c=cmd: lmp.command(c))
-        return 0, command
+                if QUIT_VARIABLE in cmd and lmp.has_id("variable", QUIT_VARIABLE):
+                    status = int(float(lmp.extract_variable(QUIT_VARIABLE)))
+                    break
+        return status, command
     finally:
         bar.close()
         with contextlib.suppress(Exception):
@@ -552,18 +575,22 @@ def _sample_from_thermo(row: Mapping[str, float]) -> Sample:
                 return float(row[n])
         return math.nan
 
-    ke = pick("c_ke", "KinEng")
+    ke = pick("c_ke_t", "c_ke", "KinEng")
     return Sample(step=int(row.get("Step", 0)), time_s=pick("Time"), natoms=int(pick("Atoms") if "Atoms" in row else -1),
                   ke_J=ke, thermo=dict(row))
 
 
 def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: bool, watch: Watch | None,
-             variables: Mapping[str, Any] | None) -> tuple[int, list[str]]:
+             variables: Mapping[str, Any] | None, total_steps: int | None = None,
+             timeout: float | None = None) -> tuple[int, list[str]]:
     command = [str(_mpiexec()), "-n", str(np_), str(_lmp_binary()), "-in", str(deck.resolve()),
                "-log", str(log_path), "-screen", "none", "-nocite", *_var_args(variables)]
     with contextlib.suppress(FileNotFoundError):
         log_path.unlink()
     bar = _Progress(progress, deck.name)
+    if total_steps:
+        bar.add_total(total_steps)
+    deadline = None if timeout is None else time.monotonic() + timeout
     watcher = _LogWatcher(log_path)
     seen_runs = 0
     done_rows = 0
@@ -576,7 +603,8 @@ def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: b
             finished = proc.poll() is not None
             watcher.poll()
             for n in watcher.runs[seen_runs:]:
-                bar.add_total(n)
+                if not total_steps:
+                    bar.add_total(n)
             seen_runs = len(watcher.runs)
             rows = watcher.rows[done_rows:]
             done_rows = len(watcher.rows)
@@ -592,6 +620,9 @@ def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: b
                     break
             if rows:
                 bar.to(int(rows[-1].get("Step", 0)) - int(watcher.rows[0].get("Step", 0)))
+            if failure is None and deadline is not None and time.monotonic() > deadline:
+                failure = EngineError(f"LAMMPS: time limit of {timeout:.0f} s reached", exit_status=None,
+                                      log_tail=_log_tail(log_path))
             if failure is not None or finished:
                 break
             time.sleep(0.5)
@@ -623,17 +654,20 @@ def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: b
 
 
 def run_deck(deck: Path, workdir: Path, *, np: int = 1, log_name: str = "log.lammps", progress: bool = True,
-             watch: Watch | None = None, watch_every: int = 200,
-             variables: Mapping[str, Any] | None = None) -> EngineRun:
+             watch: Watch | None = None, watch_every: int = 200, total_steps: int | None = None,
+             timeout: float | None = None, variables: Mapping[str, Any] | None = None) -> EngineRun:
     """Run the LAMMPS deck ``deck`` with ``workdir`` as working directory.
 
     np == 1 runs in this process (the process' working directory is switched to
     ``workdir`` for the duration); np > 1 runs ``mpiexec -n np lmp``. ``watch`` is called
     with a :class:`Sample` every ``watch_every`` steps in-process, or at every thermo row
     under MPI; it may raise (the run stops, the error propagates) or, in-process, return
-    True to end the current ``run`` command early. ``variables`` become ``-var name value``.
-    Raises :class:`EngineError` carrying LAMMPS' ``ERROR`` line, :class:`BlowUpError` on
-    NaN velocities, :class:`EngineNotFound` if LAMMPS cannot be loaded.
+    True to end the current ``run`` command early. ``total_steps`` presets the progress
+    bar (else it grows with each ``run``); ``timeout`` [s] of wall time stops the run with
+    an EngineError; ``variables`` become ``-var name value``.
+    Raises :class:`EngineError` carrying LAMMPS' ``ERROR`` line (or the deck's
+    ``GRANFLOW-FAIL`` line), :class:`BlowUpError` on NaN velocities, :class:`EngineNotFound`
+    if LAMMPS cannot be loaded.
     """
     deck = Path(deck).resolve()
     workdir = Path(workdir).resolve()
@@ -644,21 +678,189 @@ def run_deck(deck: Path, workdir: Path, *, np: int = 1, log_name: str = "log.lam
     workdir.mkdir(parents=True, exist_ok=True)
     log_path = workdir / log_name
     t0 = time.perf_counter()
-    if np == 1:
-        try:
+    try:
+        if np == 1:
             status, command = _run_in_process(deck, workdir, log_path, progress=progress, watch=watch,
-                                              every=max(int(watch_every), 1), variables=variables)
-        except EngineError as err:
-            if not err.log_tail:
-                err.log_tail = _log_tail(log_path)
-            raise
+                                              every=max(int(watch_every), 1), variables=variables,
+                                              total_steps=total_steps, timeout=timeout)
+        else:
+            status, command = _run_mpi(deck, workdir, log_path, np_=np, progress=progress, watch=watch,
+                                       variables=variables, total_steps=total_steps, timeout=timeout)
+    except EngineError as err:
+        if not err.log_tail:
+            err.log_tail = _log_tail(log_path)
+        fail = LogFollower(log_path).poll().fail
+        if fail and not isinstance(err, BlowUpError):
+            raise EngineError(f"LAMMPS: run stopped: {fail[0]}", exit_status=err.exit_status,
+                              log_tail=err.log_tail) from err
+        raise
+    wall = time.perf_counter() - t0
+    state = LogFollower(log_path).poll()
+    if state.fail or status != 0:
+        msg = f"run stopped: {state.fail[0]}" if state.fail else f"deck quit with status {status}"
+        raise EngineError(f"LAMMPS: {msg}", exit_status=status or 1, log_tail=_log_tail(log_path))
+    if "GRANFLOW DONE" in deck.read_text() and not state.done:
+        raise EngineError("LAMMPS ended before the deck's last phase (no 'GRANFLOW DONE' in the log)",
+                          exit_status=status, log_tail=_log_tail(log_path))
+    return EngineRun(exit_status=status, wall_time_s=wall, version=lammps_version(), command=command,
+                     log_path=log_path, warnings=list(state.warnings), steps=state.step)
+
+
+# ---------------------------------------------------------------------------
+# template context (phase 2): what the LAMMPS decks need beyond granflow.deck
+
+
+#: Rolling (EPSD, Ai et al. 2011) spring: k_roll = ROLLING_STIFFNESS_FACTOR mu_r^2 k_n.
+ROLLING_STIFFNESS_FACTOR = 2.25
+
+
+def restitution_damping_ratio(e: float) -> float:
+    """Damping ratio beta(e) = -ln e / sqrt(pi^2 + ln^2 e) of a spring-dashpot with restitution e."""
+    if e >= 1.0:
+        return 0.0
+    le = math.log(e)
+    return -le / math.sqrt(math.pi**2 + le * le)
+
+
+def contact_springs(*, youngs_modulus: float, poisson_ratio: float, restitution: float, rolling_friction: float,
+                    twisting_friction: float, r_eff: float, m_eff: float, radius: float,
+                    force: float) -> dict[str, float]:
+    """Constant spring-dashpot-slider coefficients for LAMMPS ``rolling sds`` / ``twisting sds``.
+
+    Evaluated at the Hertz contact carrying the characteristic normal force ``force`` [N]
+    between bodies of effective radius ``r_eff`` [m] and mass ``m_eff`` [kg]:
+    overlap delta_c, contact radius a_c = sqrt(r_eff delta_c), normal stiffness
+    k_n = 2 E* a_c [N/m] (E* = E / (2 (1 - nu^2)), LAMMPS' mixing for pairs and walls).
+    Rolling: k_roll = 2.25 mu_r^2 k_n [N/m] (torque stiffness k_roll r_eff^2, as EPSD),
+    gamma_roll = 2 beta(e) sqrt(m_eff k_roll) [N s/m], slider mu_r (cap mu_r r_eff F_n, as CDT).
+    Twisting: k_tw = 16/3 G* a_c^3 [N m/rad] (Mindlin torsion, G* = E / (4 (2 - nu)(1 + nu))),
+    gamma_tw = 2 beta(e) sqrt(k_tw 0.4 m_eff radius^2) [N m s/rad] (``radius`` of the particle);
+    slider mu_tw = mu_t r_eff [m] (cap mu_t r_eff F_n, the same form as the rolling cap).
+    """
+    e_star = youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
+    g_star = youngs_modulus / (4.0 * (2.0 - poisson_ratio) * (1.0 + poisson_ratio))
+    delta = (force / (4.0 / 3.0 * e_star * math.sqrt(r_eff))) ** (2.0 / 3.0)
+    a_c = math.sqrt(r_eff * delta)
+    k_n = 2.0 * e_star * a_c
+    beta = restitution_damping_ratio(restitution)
+    k_roll = ROLLING_STIFFNESS_FACTOR * rolling_friction**2 * k_n
+    k_tw = 16.0 / 3.0 * g_star * a_c**3
+    return {
+        "overlap": delta, "contact_radius": a_c, "k_n": k_n, "beta": beta,
+        "k_roll": k_roll, "gamma_roll": 2.0 * beta * math.sqrt(m_eff * k_roll), "mu_roll": rolling_friction,
+        "k_twist": k_tw, "gamma_twist": 2.0 * beta * math.sqrt(k_tw * 0.4 * m_eff * radius**2),
+        "mu_twist": twisting_friction * r_eff,
+    }
+
+
+def tangential_damping_ratio(poisson_ratio: float) -> float:
+    """x_gamma,t making LAMMPS' tangential dashpot equal LIGGGHTS' (Hertz-Mindlin).
+
+    LIGGGHTS: gamma_t / gamma_n = sqrt(S_t / S_n) = sqrt(8 G* / (2 E*)) = sqrt(2 (1 - nu) / (2 - nu)).
+    """
+    return math.sqrt(2.0 * (1.0 - poisson_ratio) / (2.0 - poisson_ratio))
+
+
+def _model_string(*, E: float, nu: float, e: float, mu: float, x_t: float, springs: dict[str, float] | None,
+                  rolling: bool, twisting: bool) -> str:
+    from granflow.deck import fmt  # noqa: PLC0415
+
+    out = (f"hertz/material {fmt(E)} {fmt(e)} {fmt(nu)} damping coeff_restitution "
+           f"tangential mindlin NULL {fmt(x_t)} {fmt(mu)}")
+    if rolling and springs is not None:
+        out += f" rolling sds {springs['k_roll']:.6g} {springs['gamma_roll']:.6g} {fmt(springs['mu_roll'])}"
+    if twisting and springs is not None:
+        out += f" twisting sds {springs['k_twist']:.6g} {springs['gamma_twist']:.6g} {springs['mu_twist']:.6g}"
+    return out
+
+
+def _class_counts(n: int, fractions: list[float]) -> list[int]:
+    """Split n particles by number fractions, largest remainders first (sums to n)."""
+    raw = [n * f for f in fractions]
+    counts = [int(math.floor(x)) for x in raw]
+    order = sorted(range(len(raw)), key=lambda i: raw[i] - counts[i], reverse=True)
+    for i in order[: n - sum(counts)]:
+        counts[i] += 1
+    return counts
+
+
+def lammps_context(scene: Any, plan: Any = None) -> dict[str, Any]:
+    """Values the LAMMPS templates need beyond :func:`granflow.deck.deck_context` (SI units).
+
+    Merge it over that context for ``engine: lammps`` scenes. Keys: ``pair_model``,
+    ``wall_model`` and ``cap_model`` (full contact-model strings), ``contact`` (the derived
+    spring coefficients, for the deck's comments), ``lmp_classes`` (atom type, diameter,
+    count per size class), ``overlap`` (create_atoms spacing [m]), phase lengths in steps.
+    """
+    from granflow.deck import fmt  # noqa: PLC0415
+    from granflow.plan import make_plan  # noqa: PLC0415
+    from granflow.scene import PACKING_FRACTION, Hopper  # noqa: PLC0415
+
+    plan = plan or make_plan(scene)
+    mat, parts, geo = scene.material, scene.particles, scene.geometry
+    d, m = plan.d_mean, plan.m_mean
+    if isinstance(geo, Hopper):
+        if geo.fill_height is not None:
+            height = geo.fill_height
+        else:  # loose insertion column settles to about PACKING / INSERT_PACKING of its height
+            from granflow.plan import INSERT_PACKING  # noqa: PLC0415
+            height = (plan.insert_zhi - plan.insert_zlo) * INSERT_PACKING / PACKING_FRACTION
     else:
-        status, command = _run_mpi(deck, workdir, log_path, np_=np, progress=progress, watch=watch,
-                                   variables=variables)
-    return EngineRun(exit_status=status, wall_time_s=time.perf_counter() - t0, version=lammps_version(),
-                     command=command, log_path=log_path)
+        height = geo.radius
+    force = m * plan.g * max(height / d, 1.0)  # weight of a column of grains as deep as the bed
+    x_t = tangential_damping_ratio(mat.poisson_ratio)
 
+    def springs(e: float, mu_r: float, mu_t: float, wall: bool) -> dict[str, float]:
+        return contact_springs(youngs_modulus=mat.youngs_modulus, poisson_ratio=mat.poisson_ratio,
+                               restitution=e, rolling_friction=mu_r, twisting_friction=mu_t,
+                               r_eff=d / 2 if wall else d / 4, m_eff=m if wall else m / 2, radius=d / 2,
+                               force=force)
 
-def lammps_context(scene: Any) -> dict[str, Any]:  # filled in with the templates (phase 2)
-    """Extra values the LAMMPS templates need beyond ``granflow.deck``'s context (SI units)."""
-    raise NotImplementedError("lammps_context arrives with templates/lammps/")
+    pp = springs(mat.restitution, mat.rolling_friction, mat.twisting_friction, wall=False)
+    e_w, mu_w = mat.wall_value("restitution"), mat.wall_value("friction")
+    mur_w, mut_w = mat.wall_value("rolling_friction"), mat.wall_value("twisting_friction")
+    pw = springs(e_w, mur_w, mut_w, wall=True)
+    common = dict(E=mat.youngs_modulus, nu=mat.poisson_ratio, x_t=x_t)
+    ctx: dict[str, Any] = {
+        "pair_model": _model_string(e=mat.restitution, mu=mat.friction, springs=pp,
+                                    rolling=mat.rolling_friction > 0, twisting=mat.twisting_friction > 0,
+                                    **common),
+        "wall_model": _model_string(e=e_w, mu=mu_w, springs=pw, rolling=mur_w > 0, twisting=mut_w > 0,
+                                    **common),
+        # frictionless end caps: like LIGGGHTS' type 3, no sliding, rolling or twisting friction
+        "cap_model": _model_string(e=e_w, mu=0.0, springs=None, rolling=False, twisting=False, **common),
+        "contact": {"force": f"{force:.6g}", "x_t": f"{x_t:.6g}",
+                    "pair": {k: f"{v:.6g}" for k, v in pp.items()},
+                    "wall": {k: f"{v:.6g}" for k, v in pw.items()}},
+        "lmp_classes": [{"type": i + 1, "diameter": fmt(c.diameter), "count": n}
+                        for i, (c, n) in enumerate(zip(parts.classes,
+                                                       _class_counts(plan.n_particles, parts.number_fractions())))],
+        "overlap": fmt(parts.d_max),
+        "settle_min_steps": plan.settle_chunk * plan.settle_min_chunks,
+        "settle_more_steps": plan.settle_chunk * max(plan.settle_max_chunks - plan.settle_min_chunks, 1),
+    }
+    r_max = parts.d_max / 2
+    if isinstance(geo, Hopper):
+        rs = geo.silo_diameter / 2
+        ctx.update({
+            "discharge_steps": plan.discharge_chunk * plan.discharge_max_chunks,
+            # flat floor = open cone from the orifice rim (z = 0) to beyond the silo wall, rising by
+            # 1e-3 d_max (region cone needs lo < hi); its inner edge is the orifice rim
+            "floor_outer_radius": fmt(rs + parts.d_max),
+            "floor_rise": fmt(1e-3 * parts.d_max),
+            "plug_depth": fmt(1e-3 * parts.d_max),
+            # create_atoms places centres: keep whole spheres inside the insertion cylinder
+            "centre_radius": fmt(plan.insert_radius - r_max),
+            "centre_zlo": fmt(plan.insert_zlo + r_max),
+            "centre_zhi": fmt(plan.insert_zhi - r_max),
+        })
+    else:
+        half = geo.length / 2
+        cy = half if plan.periodic_axis else half - 0.03 * parts.d_max - r_max
+        ctx.update({
+            "drum_half": fmt(half),
+            "centre_radius": fmt(geo.radius - 0.03 * parts.d_max - r_max),
+            "centre_ylo": fmt(-cy),
+            "centre_yhi": fmt(cy),
+        })
+    return ctx
