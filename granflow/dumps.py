@@ -37,7 +37,7 @@ from granflow.errors import DumpError
 
 __all__ = ["Box", "Frame", "FrameIndex", "DumpSeries", "read_frames", "index_file", "expand_paths"]
 
-_CHUNK = 1 << 24  # bytes read per step while indexing
+_CHUNK = 1 << 22  # bytes read per step while indexing (4 MiB)
 _HEADER_CAP = 4096  # bytes kept of a non-ATOMS item's body
 _SMALL_FRAME = 1000  # atoms below which numpy parses the block instead of pandas
 _COORD_SETS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))

@@ -1,0 +1,266 @@
+"""Benchmark: read a large LAMMPS/LIGGGHTS ``dump custom`` file with granflow and with alternatives.
+
+    .venv/bin/python benchmarks/bench_dump_reader.py [--size-mb 200] [--readers granflow,pandas,mdanalysis]
+
+Generates (once, cached in benchmarks/work/, gitignored) two dumps of at least
+``--size-mb`` MB: one whose atom count changes from frame to frame (what DEM runs
+with insertion and discharge write) and one with a constant count (MDAnalysis'
+DumpReader requires a fixed atom count, so it is compared on that file only).
+Each reader runs in its own subprocess, reads every frame fully into numbers and
+reports wall time, MB/s, its peak RSS and the RSS it had after imports (so the
+difference is what reading cost), plus a checksum so all readers are seen to
+read the same numbers. Writes benchmarks/results/dump_reader.csv and .md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+WORK = HERE / "work"
+RESULTS = HERE / "results"
+COLUMNS = ["id", "type", "x", "y", "z", "vx", "vy", "vz", "radius"]
+
+
+# --------------------------------------------------------------------------- generation
+
+
+def _block(nmax: int, seed: int) -> tuple[bytes, np.ndarray]:
+    """Text of nmax atom lines (LAMMPS style: %g-like values, trailing space) and line-end offsets."""
+    rng = np.random.default_rng(seed)
+    a = np.column_stack([
+        np.arange(1, nmax + 1), rng.integers(1, 3, nmax), rng.uniform(-0.05, 0.05, (nmax, 2)),
+        rng.uniform(0, 0.3, nmax), rng.normal(0, 0.2, (nmax, 3)), rng.uniform(0.0009, 0.0011, nmax),
+    ])
+    fmt = "%d %d " + " ".join(["%.6g"] * 7) + " \n"
+    text = "".join(fmt % tuple(row) for row in a.tolist()).encode()
+    ends = np.flatnonzero(np.frombuffer(text, dtype=np.uint8) == 10) + 1
+    return text, ends
+
+
+def generate(path: Path, size_mb: float, variable: bool, seed: int = 1) -> dict:
+    """Write frames until the file holds ``size_mb`` MB; counts vary (variable) or stay fixed."""
+    nmax = 40000
+    text, ends = _block(nmax, seed)
+    rng = np.random.default_rng(seed + 1)
+    target = size_mb * 1e6
+    written, frames, atoms = 0, 0, 0
+    tmp = path.with_suffix(".part")
+    with open(tmp, "wb") as fh:
+        while written < target:
+            n = int(rng.integers(15000, nmax)) if variable else 30000
+            if variable and frames % 37 == 5:
+                n = 0  # an empty frame now and then
+            head = (f"ITEM: TIMESTEP\n{frames * 1000}\nITEM: NUMBER OF ATOMS\n{n}\n"
+                    f"ITEM: BOX BOUNDS ff ff ff\n-0.05 0.05\n-0.05 0.05\n0 0.3\n"
+                    f"ITEM: ATOMS {' '.join(COLUMNS)}\n").encode()
+            fh.write(head)
+            fh.write(text[: ends[n - 1]] if n else b"")
+            written += len(head) + (int(ends[n - 1]) if n else 0)
+            frames += 1
+            atoms += n
+    tmp.rename(path)
+    meta = {"frames": frames, "atoms": atoms, "bytes": path.stat().st_size, "variable": variable}
+    path.with_suffix(".json").write_text(json.dumps(meta))
+    return meta
+
+
+def ensure(path: Path, size_mb: float, variable: bool) -> dict:
+    meta_p = path.with_suffix(".json")
+    if path.exists() and meta_p.exists():
+        meta = json.loads(meta_p.read_text())
+        if meta["bytes"] >= size_mb * 1e6 and meta["bytes"] == path.stat().st_size:
+            return meta
+    return generate(path, size_mb, variable)
+
+
+# --------------------------------------------------------------------------- readers (run in a child)
+
+
+def read_granflow(path: str) -> tuple[int, int, float]:
+    from granflow.dumps import DumpSeries
+    frames = atoms = 0
+    check = 0.0
+    for fr in DumpSeries(path):
+        frames += 1
+        atoms += fr.natoms
+        check += float(fr.column("x").sum())
+    return frames, atoms, check
+
+
+def read_pandas(path: str) -> tuple[int, int, float]:
+    """What a typical user writes: scan lines, collect each frame's atom lines, pd.read_csv them."""
+    import io
+    import pandas as pd
+    frames = atoms = 0
+    check = 0.0
+    with open(path) as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                break
+            if line.startswith("ITEM: NUMBER OF ATOMS"):
+                n = int(fh.readline())
+            elif line.startswith("ITEM: ATOMS"):
+                cols = line.split()[2:]
+                lines = [fh.readline() for _ in range(n)]
+                df = pd.read_csv(io.StringIO("".join(lines)), sep=r"\s+", header=None, names=cols) if n else \
+                    pd.DataFrame(columns=cols)
+                frames += 1
+                atoms += len(df)
+                check += float(df["x"].sum()) if n else 0.0
+    return frames, atoms, check
+
+
+def read_mdanalysis(path: str) -> tuple[int, int, float]:
+    import warnings
+    warnings.filterwarnings("ignore")
+    import MDAnalysis as mda
+    u = mda.Universe(path, format="LAMMPSDUMP", lammps_coordinate_convention="unscaled")
+    frames = atoms = 0
+    check = 0.0
+    xlo = -0.05  # MDAnalysis moves the box origin to 0: add the file's xlo back for the checksum
+    for ts in u.trajectory:
+        frames += 1
+        atoms += ts.n_atoms
+        check += float(ts.positions[:, 0].astype(np.float64).sum()) + xlo * ts.n_atoms
+    return frames, atoms, check
+
+
+READERS = {"granflow": read_granflow, "pandas": read_pandas, "mdanalysis": read_mdanalysis}
+
+
+def child(reader: str, path: str) -> None:
+    import resource
+    fn = READERS[reader]
+    # import what the reader needs before the baseline RSS is taken
+    if reader == "granflow":
+        import granflow.dumps  # noqa: F401
+    elif reader == "pandas":
+        import pandas  # noqa: F401
+    else:
+        import MDAnalysis  # noqa: F401
+    base = _rss_now_mb()
+    t0 = time.perf_counter()
+    frames, atoms, check = fn(path)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(json.dumps({"frames": frames, "atoms": atoms, "check": check, "wall_s": wall,
+                      "rss_after_import_mb": base, "peak_rss_mb": peak}))
+
+
+def _rss_now_mb() -> float:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size-mb", type=float, default=200.0, help="minimum size of each generated dump [MB]")
+    ap.add_argument("--readers", default="granflow,pandas,mdanalysis")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="runs per reader, interleaved; the best wall time is kept (the cores are shared)")
+    ap.add_argument("--child", nargs=2, metavar=("READER", "PATH"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        child(*args.child)
+        return 0
+    WORK.mkdir(exist_ok=True)
+    RESULTS.mkdir(exist_ok=True)
+    t = time.perf_counter()
+    files = {
+        "variable": (WORK / "dump_variable.txt", ensure(WORK / "dump_variable.txt", args.size_mb, True)),
+        "constant": (WORK / "dump_constant.txt", ensure(WORK / "dump_constant.txt", args.size_mb, False)),
+    }
+    print(f"dumps ready in {time.perf_counter() - t:.1f} s", flush=True)
+    readers = args.readers.split(",")
+    rows = []
+    env = dict(os.environ, PYTHONPATH=str(HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    for label, (path, meta) in files.items():
+        best: dict[str, dict] = {}
+        failed: dict[str, str] = {}
+        for _ in range(args.repeat):
+            for reader in readers:
+                if reader == "mdanalysis" and meta["variable"]:
+                    continue  # MDAnalysis' DumpReader needs a fixed atom count
+                if reader in failed:
+                    continue
+                proc = subprocess.run([sys.executable, __file__, "--child", reader, str(path)], capture_output=True,
+                                      text=True, env=env)
+                if proc.returncode != 0:
+                    print(f"{reader} on {label}: failed\n{proc.stderr[-1500:]}", flush=True)
+                    failed[reader] = proc.stderr.strip()[-200:]
+                    continue
+                r = json.loads(proc.stdout.strip().splitlines()[-1])
+                print(label, reader, f"{r['wall_s']:.2f} s", flush=True)
+                if reader not in best or r["wall_s"] < best[reader]["wall_s"]:
+                    peak = max(r["peak_rss_mb"], best.get(reader, {}).get("peak_rss_mb", 0.0))
+                    best[reader] = dict(r, peak_rss_mb=peak)
+        for reader, msg in failed.items():
+            rows.append({"file": label, "reader": reader, "status": "failed: " + msg})
+        for reader in readers:
+            if reader not in best:
+                continue
+            r = best[reader]
+            ok = r["frames"] == meta["frames"] and r["atoms"] == meta["atoms"]
+            row = {"file": label, "reader": reader, "status": "ok" if ok else "WRONG COUNTS",
+                   "size_mb": round(meta["bytes"] / 1e6, 1), "frames": r["frames"], "atoms": r["atoms"],
+                   "wall_s": round(r["wall_s"], 2), "mb_per_s": round(meta["bytes"] / 1e6 / r["wall_s"], 1),
+                   "peak_rss_mb": round(r["peak_rss_mb"], 1),
+                   "read_rss_mb": round(r["peak_rss_mb"] - r["rss_after_import_mb"], 1),
+                   "checksum_x": f"{r['check']:.6e}"}
+            rows.append(row)
+    fields = ["file", "reader", "status", "size_mb", "frames", "atoms", "wall_s", "mb_per_s", "peak_rss_mb",
+              "read_rss_mb", "checksum_x"]
+    with open(RESULTS / "dump_reader.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: row.get(k, "") for k in fields})
+    frame_mb = 40000 * 80 / 1e6
+    md = [
+        "# Dump reader benchmark",
+        "",
+        f"`benchmarks/bench_dump_reader.py --size-mb {args.size_mb:g}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores shared with other work "
+        f"(load average {os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}.",
+        "",
+        f"Best of {args.repeat} interleaved runs per reader. Every reader parses all frames into numbers (granflow: all 9 columns; pandas: a DataFrame of all "
+        "columns; MDAnalysis: positions). Each runs in its own process; `read RSS` = peak RSS minus RSS "
+        "after imports. The variable-count file has 15 000-40 000 atoms per frame and an empty frame now "
+        f"and then (largest frame about {frame_mb:.1f} MB of text); MDAnalysis' DumpReader requires a fixed atom "
+        "count, so it runs only on the constant-count file (30 000 atoms per frame).",
+        "",
+        "| file | reader | MB | frames | wall s | MB/s | peak RSS MB | read RSS MB | checksum(x) | status |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---|---|",
+    ]
+    for r in rows:
+        if r.get("status", "").startswith("failed"):
+            md.append(f"| {r['file']} | {r['reader']} | | | | | | | | {r['status'][:60]} |")
+            continue
+        md.append(f"| {r['file']} | {r['reader']} | {r['size_mb']} | {r['frames']} | {r['wall_s']} | "
+                  f"{r['mb_per_s']} | {r['peak_rss_mb']} | {r['read_rss_mb']} | {r['checksum_x']} | {r['status']} |")
+    md.append("")
+    (RESULTS / "dump_reader.md").write_text("\n".join(md))
+    print("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
