@@ -67,6 +67,9 @@ class EarlyStop:
         if len(tab.time) < 20 or tab.time[-1] < run.min_duration:
             return None
         res = discharge_rate(tab.time, tab.mass, tab.count)
+        w0, w1 = res.window_s
+        if w1 - w0 < 0.5 * tab.time[-1]:
+            return None  # steady part not yet established: the window may still move
         if res.mass_rate_kg_s and res.mass_rate_stderr_kg_s is not None:
             rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
             if rel < run.target_rel_error:

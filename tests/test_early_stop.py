@@ -15,12 +15,12 @@ SCENES = Path(__file__).resolve().parent / "scenes"
 def test_hopper_stops_once_rate_is_known(tmp_path):
     d = load_yaml(SCENES / "tiny_hopper.yaml")
     d["run"]["discharge"] = {"duration": 3.0, "end_fraction": 0.0, "record_interval": 0.005,
-                             "target_rel_error": 0.15, "min_duration": 0.2}
+                             "target_rel_error": 0.15, "min_duration": 0.4}
     r = run_scene(scene_from_dict(d), tmp_path, progress=False)
     stop = r.manifest["early_stop"]
     assert stop is not None and "relative stderr" in stop["reason"]
     t_end = read_massflow(r.run_dir / "massflow.txt").time[-1]
-    assert 0.2 <= t_end < 1.5  # far short of the 3 s allowed
+    assert 0.4 <= t_end < 1.8  # far short of the 3 s allowed
     assert r.results["mass_rate_stderr_kg_s"] < 0.3 * r.results["mass_rate_kg_s"]
     assert "include control.in" in (r.run_dir / "in.liggghts").read_text()
 
