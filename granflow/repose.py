@@ -274,7 +274,7 @@ def fit_free_surface(pq: np.ndarray, r: np.ndarray, axial: np.ndarray, R: float,
         if abs(rot) < 1e-4:
             break
     down = tangent if tangent[1] < 0 else -tangent
-    if down is not tangent:  # keep (s, n) right-handed with s pointing down-slope
+    if down is not tangent:  # express the bin positions along the down-slope tangent
         s_b = -s_b[::-1]
         n_b = n_b[::-1]
     angle = math.degrees(math.atan2(abs(down[1]), abs(down[0])))
@@ -307,9 +307,10 @@ def _s_shape(pq: np.ndarray, r: np.ndarray, fit: SurfaceFit, R: float, axial_len
 # --------------------------------------------------------------------------- driver
 
 
-def _axial_range(frames_axial: list[np.ndarray], r_med: float, end_margin_d: float) -> tuple[float, float]:
-    lo = min(float(a.min()) for a in frames_axial if a.size) - r_med
-    hi = max(float(a.max()) for a in frames_axial if a.size) + r_med
+def _axial_range(axial: np.ndarray, r_med: float, end_margin_d: float) -> tuple[float, float]:
+    """Particles' axial extent (centres +- r) less ``end_margin_d`` diameters at each end [m]."""
+    lo = float(axial.min()) - r_med
+    hi = float(axial.max()) + r_med
     m = end_margin_d * 2 * r_med
     if hi - lo <= 2 * m:
         raise AnalysisError(f"drum is only {hi - lo:.3g} m long: nothing left after {end_margin_d} d at each end")
@@ -329,7 +330,9 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
     ``axis``: drum axis 'x'|'y'|'z'; ``center``: the axis position in the cross-section,
     in the order of :data:`PLANE_AXES` (axis x: (y, z); y: (z, x); z: (x, y)) [m];
     ``radius``: drum radius R [m]; ``axial_range`` (lo, hi) [m] along the axis, default
-    the particles' axial extent less ``end_margin_d`` diameters at each end wall.
+    the particles' axial extent less ``end_margin_d`` diameters at each end wall, and the
+    diameter d (median, unless ``diameter`` [m] is given) both from the first frame with
+    particles. Frames are processed one at a time (any iterable, e.g. a DumpSeries).
     Free-surface knobs: see the module docstring. Flowing layer (needs vx, vy, vz):
     pooled over frames, particles within ``layer_bin_d`` d of the chord middle, mean
     down-slope velocity in depth bins of d/2; ``layer_method="lab_zero"``: depth where
@@ -356,47 +359,42 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
     cu, cv = float(center[0]), float(center[1])
     vel_names = ("vx", "vy", "vz")
 
-    # pass 1: gather what each frame needs (positions in-plane, radii, velocities)
-    data = []
+    # one pass, one frame in memory at a time; d and the default axial range come from
+    # the first frame with particles
+    d = float(diameter) if diameter is not None else None
+    a_lo = a_hi = None
+    if axial_range is not None:
+        a_lo, a_hi = (float(v) for v in axial_range)
+        if a_hi <= a_lo:
+            raise AnalysisError(f"empty axial range {axial_range}")
+    angles: list[float] = []
+    steps: list[int] = []
+    n_frames = skipped = 0
+    s_shapes: list[float] = []
+    airborne: list[float] = []
+    centroid: list[float] = []
+    layer = _LayerSamples(layer_bin_d)
     for fr in frames:
+        n_frames += 1
         if fr.natoms == 0:
-            data.append((fr.timestep, None))
+            skipped += 1
             continue
         xyz = fr.positions()
         if fr.has("radius"):
-            r = fr.column("radius").copy()
+            r = fr.column("radius")
         elif diameter is not None:
             r = np.full(fr.natoms, diameter / 2)
         else:
             raise AnalysisError(f"{fr.source}: timestep {fr.timestep}: no 'radius' column; give the particle diameter")
-        vel = np.column_stack([fr.column(c) for c in vel_names]) if fr.has(*vel_names) else None
-        data.append((fr.timestep, (xyz, r, vel)))
-    used = [x for x in data if x[1] is not None]
-    if not used:
-        raise AnalysisError("no frames with particles")
-    r_all = np.concatenate([x[1][1] for x in used])
-    d = float(diameter if diameter is not None else 2 * np.median(r_all))
-    if axial_range is None:
-        axial_range = _axial_range([x[1][0][:, ia] for x in used], d / 2, end_margin_d)
-    a_lo, a_hi = axial_range
-    if a_hi <= a_lo:
-        raise AnalysisError(f"empty axial range {axial_range}")
-
-    angles, steps, fits = [], [], []
-    skipped = 0
-    s_shapes, airborne, wallfrac = [], [], []
-    layer_samples: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-    for ts, item in data:
-        if item is None:
-            skipped += 1
-            continue
-        xyz, r, vel = item
+        if d is None:
+            d = float(2 * np.median(r))
+        if a_lo is None:
+            a_lo, a_hi = _axial_range(xyz[:, ia], d / 2, end_margin_d)
         keep = (xyz[:, ia] >= a_lo) & (xyz[:, ia] <= a_hi)
-        uv = np.column_stack([xyz[keep, iu] - cu, xyz[keep, iv] - cv])
-        pq = uv @ M.T
+        pq = np.column_stack([xyz[keep, iu] - cu, xyz[keep, iv] - cv]) @ M.T
         rk = r[keep]
         if pq.shape[0]:
-            wallfrac.append(float(np.linalg.norm(pq.mean(axis=0)) / radius))
+            centroid.append(float(np.linalg.norm(pq.mean(axis=0)) / radius))
         fit = fit_free_surface(pq, rk, xyz[keep, ia], radius, a_hi - a_lo, d, definition=definition,
                                central_fraction=central_fraction, bin_width_d=bin_width_d, half_level=half_level,
                                percentile=percentile, min_neighbours=min_neighbours,
@@ -405,26 +403,31 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
             skipped += 1
             continue
         angles.append(fit.angle_deg)
-        steps.append(ts)
-        fits.append(fit)
+        steps.append(int(fr.timestep))
         n_rel = pq @ fit.normal - fit.offset
         airborne.append(float(np.mean(n_rel > airborne_d * d)))
         ss = _s_shape(pq, rk, fit, radius, a_hi - a_lo, d, half_level, smooth_d)
         if ss is not None:
             s_shapes.append(ss)
-        if vel is not None:
-            vuv = np.column_stack([vel[keep, iu], vel[keep, iv]])
-            layer_samples.append((pq, vuv @ M.T, n_rel, uv))
+        if fr.has(*vel_names):
+            vpq = np.column_stack([fr.column(vel_names[iu])[keep], fr.column(vel_names[iv])[keep]]) @ M.T
+            layer.add(pq, vpq, n_rel, fit, d, radius)
+        else:
+            layer.complete = False
 
-    wall = float(np.median(wallfrac)) if wallfrac else None  # centroid offset / R: ~0 for a ring on the wall
-    ring = (wall is not None and wall < 0.05) or (froude is not None and froude >= 1)
+    if n_frames == 0:
+        raise AnalysisError("no frames given")
+    if d is None:
+        raise AnalysisError(f"all {n_frames} frames are empty")
+    cen = float(np.median(centroid)) if centroid else None  # centroid offset / R: ~0 for a ring on the wall
+    ring = (cen is not None and cen < 0.05) or (froude is not None and froude >= 1)
     if not angles:
         regime = "centrifuging" if ring else "unknown"
-        raise AnalysisError(f"no free surface found in any of {len(data)} frames (regime looks {regime})")
+        raise AnalysisError(f"no free surface found in any of {n_frames} frames (regime looks {regime})")
     mean, se = correlated_mean(angles)
     s_shape = float(np.median(s_shapes)) if s_shapes else None
     air = float(np.mean(airborne))
-    if skipped > len(data) / 2 and ring:
+    if skipped > n_frames / 2 and ring:
         regime = "centrifuging"
     elif air > cataract_airborne:
         regime = "cataracting"
@@ -434,68 +437,75 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
         regime = "unknown"
     else:
         regime = "rolling"
-
-    layer_m = None
-    w_est = None
-    if layer_samples and len(layer_samples) == len(fits):
-        layer_m, w_est = _flowing_layer(layer_samples, fits, d, radius, layer_method=layer_method,
-                                        layer_fraction=layer_fraction, layer_bin_d=layer_bin_d, omega=omega)
+    layer_m, w_est = (None, None)
+    if layer.complete and layer.depth:
+        layer_m, w_est = layer.thickness(d, radius, layer_method=layer_method, layer_fraction=layer_fraction,
+                                         omega=omega)
     return ReposeResult(
         angle_deg=mean, angle_stderr_deg=se, frames=len(angles), per_frame_deg=angles,
         flowing_layer_m=layer_m, flowing_layer_d=None if layer_m is None else layer_m / d,
-        regime=regime, diameter_m=d, definition=definition, timesteps=[int(t) for t in steps],
-        frames_skipped=skipped, s_shape=s_shape, airborne_fraction=air, centroid_offset=wall, omega_rad_s=w_est,
+        regime=regime, diameter_m=d, definition=definition, timesteps=steps,
+        frames_skipped=skipped, s_shape=s_shape, airborne_fraction=air, centroid_offset=cen, omega_rad_s=w_est,
     )
 
 
-def _flowing_layer(samples, fits: list[SurfaceFit], d: float, R: float, *, layer_method: str,
-                   layer_fraction: float, layer_bin_d: float, omega: float | None) -> tuple[float | None, float | None]:
-    """Flowing-layer thickness [m] at the chord middle, pooled over frames, and the omega used [rad/s]."""
-    depths, us, usb = [], [], []
-    w_num = w_den = 0.0
-    for (pq, vpq, n_rel, _uv), fit in zip(samples, fits):
+class _LayerSamples:
+    """Velocities near the chord middle, pooled over frames, for the flowing-layer thickness."""
+
+    def __init__(self, layer_bin_d: float) -> None:
+        self.layer_bin_d = layer_bin_d
+        self.depth: list[np.ndarray] = []
+        self.u: list[np.ndarray] = []
+        self.usb: list[np.ndarray] = []
+        self.w_num = self.w_den = 0.0
+        self.complete = True  # every frame with a surface had velocities
+
+    def add(self, pq: np.ndarray, vpq: np.ndarray, n_rel: np.ndarray, fit: SurfaceFit, d: float, R: float) -> None:
+        """Keep (depth, down-slope velocity, solid-body direction) of particles within layer_bin_d d of s = 0."""
         s = pq @ fit.tangent
-        mid = np.abs(s) <= layer_bin_d * d
+        mid = np.abs(s) <= self.layer_bin_d * d
         depth = -n_rel
-        u = vpq @ fit.tangent  # down-slope component
-        depths.append(depth[mid])
-        us.append(u[mid])
-        # omega x r (about +axis, (h, up) right-handed) projected on the down-slope tangent
-        sb_dir = np.column_stack([-pq[:, 1], pq[:, 0]]) @ fit.tangent
-        usb.append(sb_dir[mid])
-        rho2 = (pq ** 2).sum(axis=1)
-        wall = (np.sqrt(rho2) > 0.8 * R) & (depth > max(4 * d, 0.5 * (R + fit.offset)))  # passive bed
+        self.depth.append(depth[mid])
+        self.u.append((vpq @ fit.tangent)[mid])  # down-slope component
+        # omega x r for unit omega about +axis ((h, up) is right-handed), on the down-slope tangent
+        self.usb.append((np.column_stack([-pq[:, 1], pq[:, 0]]) @ fit.tangent)[mid])
+        rho2 = (pq**2).sum(axis=1)
+        passive = (np.sqrt(rho2) > 0.8 * R) & (depth > max(4 * d, 0.5 * (R + fit.offset)))
         cross = pq[:, 0] * vpq[:, 1] - pq[:, 1] * vpq[:, 0]
-        w_num += float(cross[wall].sum())
-        w_den += float(rho2[wall].sum())
-    depth = np.concatenate(depths)
-    u = np.concatenate(us)
-    w = omega if omega is not None else (w_num / w_den if w_den > 0 else None)
-    if layer_method == "relative":
-        if w is None:
-            return None, None
-        u = u - w * np.concatenate(usb)
-    edges = np.arange(-0.5 * d, 2 * R, 0.5 * d)
-    k = np.digitize(depth, edges) - 1
-    nb = edges.size - 1
-    cnt = np.bincount(k[(k >= 0) & (k < nb)], minlength=nb)
-    tot = np.bincount(k[(k >= 0) & (k < nb)], weights=u[(k >= 0) & (k < nb)], minlength=nb)
-    good = cnt >= 5
-    if good.sum() < 3:
-        return None, w
-    zc = 0.5 * (edges[:-1] + edges[1:])[good]
-    um = tot[good] / cnt[good]
-    first = np.nonzero(zc >= 0)[0]
-    if first.size == 0 or um[first[0]] <= 0:
-        return None, w
-    j0 = first[0]
-    thresh = 0.0 if layer_method == "lab_zero" else layer_fraction * um[j0]
-    below = np.nonzero(um[j0:] <= thresh)[0]
-    if below.size == 0:
-        return None, w
-    j = j0 + below[0]
-    z = zc[j - 1] + (um[j - 1] - thresh) / (um[j - 1] - um[j]) * (zc[j] - zc[j - 1])
-    return float(max(z, 0.0)), w
+        self.w_num += float(cross[passive].sum())
+        self.w_den += float(rho2[passive].sum())
+
+    def thickness(self, d: float, R: float, *, layer_method: str, layer_fraction: float,
+                  omega: float | None) -> tuple[float | None, float | None]:
+        """Flowing-layer thickness [m] at the chord middle and the omega used or fitted [rad/s]."""
+        depth = np.concatenate(self.depth)
+        u = np.concatenate(self.u)
+        w = omega if omega is not None else (self.w_num / self.w_den if self.w_den > 0 else None)
+        if layer_method == "relative":
+            if w is None:
+                return None, None
+            u = u - w * np.concatenate(self.usb)
+        edges = np.arange(-0.5 * d, 2 * R, 0.5 * d)
+        k = np.digitize(depth, edges) - 1
+        ok = (k >= 0) & (k < edges.size - 1)
+        cnt = np.bincount(k[ok], minlength=edges.size - 1)
+        tot = np.bincount(k[ok], weights=u[ok], minlength=edges.size - 1)
+        good = cnt >= 5
+        if good.sum() < 3:
+            return None, w
+        zc = 0.5 * (edges[:-1] + edges[1:])[good]
+        um = tot[good] / cnt[good]
+        first = np.nonzero(zc >= 0)[0]
+        if first.size == 0 or um[first[0]] <= 0:
+            return None, w
+        j0 = int(first[0])
+        thresh = 0.0 if layer_method == "lab_zero" else layer_fraction * um[j0]
+        below = np.nonzero(um[j0:] <= thresh)[0]
+        if below.size == 0:
+            return None, w
+        j = j0 + int(below[0])
+        z = zc[j - 1] + (um[j - 1] - thresh) / (um[j - 1] - um[j]) * (zc[j] - zc[j - 1])
+        return float(max(z, 0.0)), w
 
 
 def repose_from_dumps(paths, axis: str, center: Sequence[float], radius: float, *, start: int | None = None,

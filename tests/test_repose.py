@@ -117,7 +117,7 @@ def test_regimes_from_the_data():
 def test_axial_range_leaves_out_end_walls():
     scene = DrumScene(length=0.02)
     frames = frames_of(scene, 2, seed=1)
-    ax = np.concatenate([f.column("y") for f in frames])
+    ax = frames[0].column("y")  # the default range comes from the first frame with particles
     lo, hi = ax.min() - scene.d / 2 + 2 * scene.d, ax.max() + scene.d / 2 - 2 * scene.d
     a = run(scene, frames, axial_range=(lo, hi)).angle_deg
     b = run(scene, frames).angle_deg  # default: particles' extent less 2 d at each end
