@@ -164,3 +164,19 @@ def test_cli_missing_file(tmp_path):
     p = subprocess.run([sys.executable, "-m", "granflow", "check", str(tmp_path / "nope.yaml")],
                        capture_output=True, text=True)
     assert p.returncode == 1 and "cannot read scene file" in p.stderr and "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("base,key,value,expect", BAD, ids=[f"cli:{k}={v!r}"[:60] for _, k, v, _ in BAD])
+def test_every_bad_scene_through_the_cli_is_one_line_and_launches_nothing(tmp_path, capsys, base, key, value,
+                                                                        expect):
+    from granflow.cli import main
+
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(mutate(base, key, value), allow_unicode=True))
+    out = tmp_path / "runs"
+    rc = main(["run", str(f), "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1
+    assert [ln for ln in err if ln.startswith("granflow: error: ")] == [err[-1]]
+    assert expect in err[-1] and "Traceback" not in "\n".join(err)
+    assert not out.exists()
