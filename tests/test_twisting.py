@@ -84,6 +84,20 @@ def test_twisting_friction_slows_spin_at_marshall_rate(tmp_path: Path) -> None:
     assert all(b <= a + 1e-9 for (_, a), (_, b) in zip(hist, hist[1:])), "spin must fall monotonically"
 
 
+def test_sds_twisting_slows_spin_at_its_cap(tmp_path: Path) -> None:
+    """granflow's decks use ``twisting sds k gamma mu_tw``: the spin decelerates at mu_tw F_n / I."""
+    _lammps_or_skip()
+    mu_tw = 0.05 * D / 2  # [m]: twisting_friction 0.05 times the particle-wall effective radius
+    hist = _spin_history(tmp_path, f" twisting sds 1e-6 1e-10 {mu_tw}")
+    stop = next(i for i, (_, w) in enumerate(hist) if w < 0.2 * OMEGA0)
+    sliding = hist[:stop]  # before the spin stops (then the twisting spring rings)
+    assert len(sliding) >= 4
+    (t0, w0), (t1, w1) = sliding[0], sliding[-1]
+    m = RHO * math.pi * D**3 / 6
+    expected = mu_tw * m * G / (0.4 * m * (D / 2) ** 2)
+    assert (w0 - w1) / (t1 - t0) == pytest.approx(expected, rel=0.02)
+
+
 def test_no_twisting_friction_keeps_spin(tmp_path: Path) -> None:
     _lammps_or_skip()
     hist = _spin_history(tmp_path, "")

@@ -386,6 +386,7 @@ class _InProcess:
         self.base = 0   # progress count at the start of the current run
         self.soft_stop = False
         self.preset_total = False
+        self.last_step = -1
 
     def sample(self, step: int, nlocal: int) -> Sample:
         import numpy as np  # noqa: PLC0415
@@ -410,8 +411,9 @@ class _InProcess:
         # Called by fix external inside the run; exceptions must not escape into ctypes.
         try:
             self.progress.to(self.base + step - self.step0)
-            if self.failure is not None:
-                return
+            if self.failure is not None or step == self.last_step:
+                return  # a run's setup re-sees the step the previous run ended on: sample it once
+            self.last_step = step
             if self.deadline is not None and time.monotonic() > self.deadline:
                 raise EngineError(f"LAMMPS: time limit reached at step {step}")
             s = self.sample(step, nlocal)
