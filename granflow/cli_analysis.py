@@ -60,8 +60,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sp.add_argument("--diameter", type=float, metavar="D",
                     help="particle diameter [m] when the dump has no radius column")
     sp.add_argument("--froude", type=float, metavar="FR", help="Froude number omega^2 R / g, used for the regime")
+    sp.add_argument("--layer-method", choices=("lab_zero", "relative"), default="lab_zero",
+                    help="flowing-layer depth: where the lab-frame down-slope velocity changes sign (default), or "
+                         "where the velocity relative to solid-body rotation falls below 10%% of its surface value")
     sp.add_argument("--omega", type=float, metavar="W",
-                    help="drum rotation rate [rad/s] about +axis (only for the relative flowing-layer method)")
+                    help="drum rotation rate [rad/s] about +axis, for --layer-method relative "
+                         "(default: fitted to the particles near the wall)")
     sp.add_argument("--start", type=int, help="first frame to use (index after sorting by timestep)")
     sp.add_argument("--stop", type=int, help="stop before this frame index")
     sp.add_argument("--step", type=int, help="use every STEP-th frame")
@@ -113,7 +117,8 @@ def cmd_repose(args: argparse.Namespace) -> int:
         kw["axial_range"] = tuple(args.axial_range)
     res = repose_from_dumps(args.paths, args.axis, tuple(args.center), args.radius, start=args.start,
                             stop=args.stop, step=args.step, progress=args.progress, definition=args.definition,
-                            diameter=args.diameter, froude=args.froude, omega=args.omega, **kw)
+                            diameter=args.diameter, froude=args.froude, omega=args.omega,
+                            layer_method=args.layer_method, **kw)
     if args.json:
         json.dump(res.to_dict(), sys.stdout, indent=2)
         print()

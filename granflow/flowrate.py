@@ -31,7 +31,7 @@ __all__ = [
     "FlowRateResult", "MassflowTable", "BulkDensityResult",
     "read_massflow", "is_massflow_table", "steady_window", "batch_rate", "discharge_rate",
     "flowrate_from_massflow", "discharge_from_frames", "flowrate_from_dumps",
-    "particle_masses", "bulk_density", "settled_bed_region", "auto_bulk_density",
+    "particle_masses", "bulk_density", "settled_bed_region", "auto_bulk_density", "bulk_density_from_dump",
 ]
 
 PathLike = str | os.PathLike
@@ -92,6 +92,9 @@ def is_massflow_table(path: PathLike) -> bool:
         return False
     if head[:2] == b"\x1f\x8b" or head.lstrip().startswith(b"ITEM:"):
         return False
+    if head.lstrip().startswith(b"#") and all(
+            not ln.strip() or ln.lstrip().startswith("#") for ln in head.decode("ascii", "replace").splitlines()):
+        return True  # only comments so far: a (possibly empty) table, read_massflow will say what is wrong
     for line in head.decode("ascii", "replace").splitlines():
         s = line.strip()
         if not s or s.startswith("#"):
@@ -391,6 +394,14 @@ def bulk_density(frame: Frame, axis_center: tuple[float, float] | None, silo_rad
     fz = _cap_fraction(z_max - z, r) - _cap_fraction(z_min - z, r)
     fr = _cap_fraction(silo_radius - rho, r)
     return float(np.sum(m * fz * fr) / volume)
+
+
+def bulk_density_from_dump(paths, frame: int = -1, **kw) -> "BulkDensityResult":
+    """:func:`auto_bulk_density` of one frame (default the last) of dump file(s); keywords as that function."""
+    series = DumpSeries(paths)
+    if len(series) == 0:
+        raise AnalysisError(f"{paths}: no complete frames")
+    return auto_bulk_density(series[frame], **kw)
 
 
 @dataclass

@@ -125,6 +125,23 @@ def test_malformed_massflow_table(tmp_path):
     with pytest.raises(DumpError, match="must increase"):
         read_massflow(p)
     assert not is_massflow_table(tmp_path / "missing")
+    p.write_text("# time_s mass_kg count\n")
+    assert is_massflow_table(p)
+    with pytest.raises(DumpError, match="0 data rows"):
+        read_massflow(p)
+
+
+def test_bulk_density_from_last_frame_of_a_dump(tmp_path):
+    from granflow.flowrate import bulk_density_from_dump
+    d, a, rho = 0.002, 0.0022, 2500.0
+    fr = lattice_bed(0.03, 0.05, d, a, rho)
+    cols = {c: fr.column(c) for c in fr.columns}
+    empty = {c: np.empty(0) for c in fr.columns}
+    p = write_dump(tmp_path / "dump.settled", [SynthFrame(0, empty), SynthFrame(1000, cols)])
+    res = bulk_density_from_dump(p, axis_center=(0.01, -0.02), silo_radius=0.03)
+    assert res.bulk_density_kg_m3 == pytest.approx(rho * math.pi / 6 * d**3 / a**3, rel=0.02)
+    with pytest.raises(AnalysisError, match="too few particles"):
+        bulk_density_from_dump(p, frame=0)
 
 
 # --------------------------------------------------------------------------- from dumps
