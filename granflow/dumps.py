@@ -99,7 +99,7 @@ class FrameIndex:
     offset: int = 0  # byte offset of the ITEM: TIMESTEP line
 
 
-@dataclass
+@dataclass(eq=False)
 class Frame:
     """One dump frame: ``data`` is (natoms, ncolumns) float64, columns named by ``columns``."""
 
@@ -110,7 +110,7 @@ class Frame:
     time: float | None = None
     coords: str | None = None  # source coordinate convention: x, xu, xs, xsu or None
     source: str = ""
-    _col: dict[str, int] = field(default_factory=dict, repr=False)
+    _col: dict[str, int] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._col = {name: i for i, name in enumerate(self.columns)}

@@ -311,7 +311,8 @@ def discharge_from_frames(frames: Iterable[Frame], outlet_z: float, density: flo
     already below in the first frame count at that time: an offset, no effect on the
     rate). Mass per particle as :func:`particle_masses`; mass is None if unknown.
     """
-    seen = np.empty(0, dtype=np.int64)
+    seen = np.zeros(0, dtype=bool)  # seen[id]: id already counted
+    n_seen = 0
     times: list[float] = []
     masses: list[float] = []
     counts: list[int] = []
@@ -325,16 +326,23 @@ def discharge_from_frames(frames: Iterable[Frame], outlet_z: float, density: flo
                     fr.column(need)  # raises DumpError naming the frame and columns
             below = fr.column("z") < outlet_z
             ids = fr.column("id")[below].astype(np.int64)
-            new = ~np.isin(ids, seen)
-            if np.any(new):
-                m = particle_masses(fr, density)
-                if m is None:
-                    have_mass = False
-                else:
-                    m_total += float(m[below][new].sum())
-                seen = np.union1d(seen, ids[new])
+            if ids.size:
+                if ids.min() < 0:
+                    raise DumpError(f"{fr.source}: timestep {fr.timestep}: negative particle id")
+                if ids.max() >= seen.size:
+                    seen = np.concatenate([seen, np.zeros(max(int(ids.max()) + 1 - seen.size, seen.size), bool)])
+                new = ~seen[ids]
+                ids_new, first = np.unique(ids[new], return_index=True)  # duplicate ids count once
+                if ids_new.size:
+                    m = particle_masses(fr, density)
+                    if m is None:
+                        have_mass = False
+                    else:
+                        m_total += float(m[below][new][first].sum())
+                    seen[ids_new] = True
+                    n_seen += int(ids_new.size)
         masses.append(m_total)
-        counts.append(int(seen.size))
+        counts.append(n_seen)
     if len(times) < 2:
         raise AnalysisError("need at least 2 frames to measure a discharge rate")
     return MassflowTable(np.asarray(times), np.asarray(masses) if have_mass else None,
