@@ -128,3 +128,80 @@ def test_scaled_per_frame_dump_matches_unscaled(run_dir):
         b = ref.positions()[np.argsort(ref.column("id"))]
         # %g prints 6 significant digits of the scaled value: 1e-6 of the box length (0.08 m)
         np.testing.assert_allclose(a, b, atol=1e-6 * 0.08 * 2)
+
+
+BED_DECK = """\
+atom_style granular
+atom_modify map array
+boundary f p f
+newton off
+communicate single vel yes
+units si
+region reg block -0.03 0.03 0.0 0.008 0.0 0.06 units box
+create_box 1 reg
+neighbor 0.0006 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 5.e6
+fix m2 all property/global poissonsRatio peratomtype 0.3
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.3
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 0.00002
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix w1 all wall/gran model hertz tangential history primitive type 1 zplane 0.0
+fix w2 all wall/gran model hertz tangential history primitive type 1 xplane -0.03
+fix w3 all wall/gran model hertz tangential history primitive type 1 xplane 0.03
+fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant 2500 radius constant 0.001
+fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0
+region top block -0.029 0.029 0.0 0.008 0.002 0.058 units box
+fix ins all insert/pack seed 32452867 distributiontemplate pdd1 maxattempt 300 insert_every once &
+    overlapcheck yes all_in yes vel constant 0 0 -0.3 region top particles_in_region 1600
+fix integr all nve/sphere
+thermo_style custom step atoms ke
+thermo 1000
+thermo_modify lost ignore norm no
+dump d1 all custom 5000 dump.bed id type x y z vx vy vz radius mass
+run 5000
+"""
+
+
+@pytest.fixture(scope="module")
+def bed_dir(tmp_path_factory):
+    """1600 spheres (d = 2 mm) settled in a 60 x 8 mm box, periodic along y (about 3 s)."""
+    d = tmp_path_factory.mktemp("liggghts_bed")
+    (d / "in.bed").write_text(BED_DECK)
+    proc = subprocess.run([LIGGGHTS, "-in", "in.bed", "-log", "log.liggghts"], cwd=d, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    return d
+
+
+def test_repose_on_a_real_settled_bed_follows_the_gravity_direction(bed_dir):
+    """A settled bed seen with gravity tilted by theta has a surface at theta (plus the bed's own small tilt).
+
+    The bed stands in for the chord of a virtual drum (axis y, centre on the surface): this checks the
+    free-surface fit on a real random packing, with real roughness, for both definitions.
+    """
+    from granflow.repose import repose_angle
+
+    s = DumpSeries(bed_dir / "dump.bed")
+    fr = s[-1]
+    assert fr.natoms == 1600 and fr.box.boundary == ("ff", "pp", "ff")
+    top = float(np.percentile(fr.column("z"), 99))
+    kw = dict(axial_range=(0.0, 0.008))
+    own = {}
+    for definition in ("half_packing", "percentile"):
+        flat = repose_angle([fr], "y", (top, 0.0), 0.03, definition=definition, **kw)
+        assert flat.angle_deg < 2.0  # a poured, settled bed is nearly level
+        for theta in (15.0, 35.0):
+            t = math.radians(theta)
+            for sign in (1, -1):
+                g = (sign * math.sin(t), 0.0, -math.cos(t))
+                got = repose_angle([fr], "y", (top, 0.0), 0.03, gravity_dir=g, definition=definition, **kw)
+                # tilting gravity one way adds the bed's own tilt, the other way subtracts it
+                assert abs(got.angle_deg - theta) == pytest.approx(flat.angle_deg, abs=0.15)
+                own[definition, sign * theta] = got.angle_deg
+    # on a clean surface (no flyers) the two definitions agree to within single-frame noise
+    for theta in (15.0, -15.0, 35.0, -35.0):
+        assert own["half_packing", theta] == pytest.approx(own["percentile", theta], abs=1.0)
