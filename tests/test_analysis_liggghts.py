@@ -205,3 +205,61 @@ def test_repose_on_a_real_settled_bed_follows_the_gravity_direction(bed_dir):
     # on a clean surface (no flyers) the two definitions agree to within single-frame noise
     for theta in (15.0, -15.0, 35.0, -35.0):
         assert own["half_packing", theta] == pytest.approx(own["percentile", theta], abs=1.0)
+
+
+FLOW_DECK = """\
+atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+region reg block -0.02 0.02 -0.02 0.02 0.0 0.08 units box
+create_box 1 reg
+neighbor 0.001 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 5.e6
+fix m2 all property/global poissonsRatio peratomtype 0.3
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.3
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 0.00002
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant 2500 radius constant 0.001
+fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0
+region src block -0.015 0.015 -0.015 0.015 0.06 0.075 units box
+fix ins all insert/rate/region seed 32452867 distributiontemplate pdd1 nparticles 1000 particlerate 2000 &
+    insert_every 250 overlapcheck yes vel constant 0 0 -0.5 region src
+fix integr all nve/sphere
+thermo_style custom step atoms ke
+thermo 2500
+thermo_modify lost ignore norm no
+dump d1 all custom 250 dump.flow id type x y z vx vy vz radius mass
+run 35000
+"""
+
+
+def test_discharge_rate_from_real_dumps_matches_the_insertion_rate(tmp_path):
+    """2000 spheres/s inserted at the top fall out of the open bottom (lost atoms are deleted).
+
+    The number crossing z = 1 cm must come out at the engine's insertion rate, each particle counted once.
+    """
+    from granflow.flowrate import discharge_from_frames, flowrate_from_dumps
+
+    (tmp_path / "in.flow").write_text(FLOW_DECK)
+    proc = subprocess.run([LIGGGHTS, "-in", "in.flow", "-log", "log.liggghts"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    log = (tmp_path / "log.liggghts").read_text()
+    inserted = int(re.findall(r"a total of (\d+) particle templates", log)[-1])
+    assert inserted == 1000
+    atoms = thermo_atoms(log)
+    assert atoms[35000] == 0  # all of them left through the open bottom and were deleted
+    dt = 2e-5
+    res = flowrate_from_dumps(tmp_path / "dump.flow", outlet_z=0.01, timestep=dt)
+    assert res.number_rate_per_s == pytest.approx(2000.0, rel=0.02)
+    assert abs(res.number_rate_per_s - 2000.0) < 3 * res.number_rate_stderr_per_s
+    assert res.mass_rate_kg_s == pytest.approx(2000.0 * DENSITY * 4 / 3 * math.pi * 0.001**3, rel=0.02)
+    tab = discharge_from_frames(DumpSeries(tmp_path / "dump.flow"), 0.01, timestep=dt)
+    assert tab.count[-1] == inserted
