@@ -76,7 +76,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def cmd_flowrate(args: argparse.Namespace) -> int:
     """Handler of ``granflow flowrate``."""
-    from granflow.flowrate import discharge_rate, flowrate_from_dumps, flowrate_from_massflow, is_massflow_table
+    from granflow.flowrate import flowrate_from_dumps, flowrate_from_massflow, is_massflow_table
 
     kw = {"window": tuple(args.window)} if args.window else {}
     if len(args.paths) == 1 and is_massflow_table(args.paths[0]):

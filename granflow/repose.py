@@ -26,7 +26,6 @@ particles with at least ``min_neighbours`` neighbours within
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 

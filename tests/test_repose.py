@@ -16,7 +16,7 @@ from dumpgen import DrumScene, write_dump  # noqa: E402
 
 from granflow.dumps import Box, Frame  # noqa: E402
 from granflow.errors import AnalysisError  # noqa: E402
-from granflow.repose import correlated_mean, repose_angle, repose_from_dumps  # noqa: E402
+from granflow.repose import correlated_mean, repose_angle  # noqa: E402
 
 
 def frames_of(scene: DrumScene, n: int, seed: int, drop: tuple[str, ...] = ()) -> list[Frame]:
