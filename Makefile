@@ -38,3 +38,17 @@ test: setup ## run the test suite (real engines on tiny scenes)
 
 clean: ## remove run directories and the mesh cache (keeps .venv)
 	rm -rf $(RUNS) meshes/cache
+
+# ---- validation studies (issue 5): long runs, see the cost estimates in inputs/validation/*.yaml
+VALIDATION := inputs/validation
+
+hopper: setup ## Beverloo study: flat silo at 5 orifices + a conical variant (~1 h 10 min on 2 cores)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo.yaml --out $(RUNS)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_conical.yaml --out $(RUNS)
+
+tumbler: setup ## drum study: angle against Fr 1e-4..0.1 and at 1, 5, 25 g (~55 min on 2 cores)
+	$(GRANFLOW) sweep $(VALIDATION)/tumbler_froude.yaml --out $(RUNS)
+
+report: setup ## validation report of the finished study runs -> validation/report/report.{html,md}
+	$(GRANFLOW) report $(VALIDATION)/hopper_beverloo.yaml $(VALIDATION)/hopper_conical.yaml \
+	  $(VALIDATION)/tumbler_froude.yaml --runs $(RUNS) --allow-incomplete -o validation/report

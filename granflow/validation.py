@@ -388,14 +388,14 @@ def beverloo_validity(silo_diameter: float, orifice_diameter: float, particle_di
     ds, dd, d, h = silo_diameter, orifice_diameter, particle_diameter, fill_height
     p = []
     if not ds / dd > ref.silo_to_orifice_min:
-        p.append(f"silo diameter {ds:g} m is not above {ref.silo_to_orifice_min:g} D = "
-                 f"{ref.silo_to_orifice_min * dd:g} m")
+        p.append(f"silo diameter {ds * 1e3:.4g} mm is not above {ref.silo_to_orifice_min:g} D = "
+                 f"{ref.silo_to_orifice_min * dd * 1e3:.4g} mm")
     if not (ds - dd) / d > ref.silo_minus_orifice_min_d:
         p.append(f"silo diameter - D = {(ds - dd) / d:.1f} d is not above {ref.silo_minus_orifice_min_d:g} d")
     tall = h / ds > ref.fill_to_silo_min
     deep = h / d > ref.fill_to_particle_min and h / dd > ref.fill_to_orifice_min
     if not (tall or deep):
-        p.append(f"fill height {h:g} m: h/Ds = {h / ds:.2f}, h/d = {h / d:.1f}, h/D = {h / dd:.2f} "
+        p.append(f"fill height {h * 1e3:.4g} mm: h/Ds = {h / ds:.2f}, h/d = {h / d:.1f}, h/D = {h / dd:.2f} "
                  f"(need h/Ds > {ref.fill_to_silo_min:g}, or h/d > {ref.fill_to_particle_min:g} and "
                  f"h/D > {ref.fill_to_orifice_min:g})")
     return ValidityCheck(ds / dd, (ds - dd) / d, h / ds, h / d, h / dd, not p, tuple(p))

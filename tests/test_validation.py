@@ -43,6 +43,7 @@ def test_reference_files_load_with_sources():
     assert all("Sunday" in s for s in drum.sources) and set(drum.confidences) == {"secondary"}
     assert (drum.angle_tolerance_deg, drum.collapse_tolerance_deg) == (3.0, 1.0)
     assert drum.setup["material"]["rolling_friction"] == 0.09
+    assert drum.setup["material"]["youngs_modulus_pa"] == 7.0e7  # a float, not the string '7.0e7'
 
 
 def test_reference_file_without_source_is_refused(tmp_path):
@@ -269,6 +270,7 @@ def test_tumbler_study_covers_froude_and_gravity(tmp_path):
     m = sweep.points[0].scene.material
     assert (m.poisson_ratio, m.restitution, m.friction, m.rolling_friction) == (0.24, 0.97, 0.16, 0.09)
     assert (m.wall.restitution, m.wall.friction, m.rolling_model) == (0.82, 0.45, "cdt")
+    assert m.youngs_modulus == 7.0e7 and m.density == 2500.0
     assert all(p.scene.geometry.fill_fraction == 0.5 for p in sweep.points)
 
 

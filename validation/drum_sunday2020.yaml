@@ -10,7 +10,7 @@ setup:
   particle_diameter_spread_m: 0.0002
 material:
   density_kg_m3: 2500
-  youngs_modulus_pa: 7.0e7         # reduced from 70 GPa
+  youngs_modulus_pa: 7.0e+7        # reduced from 70 GPa
   poisson_ratio: 0.24
   restitution: 0.97
   restitution_wall: 0.82

@@ -19,7 +19,7 @@ name: val-hopper
 engine: liggghts
 gravity: 1.0
 material:                    # soda-lime glass beads (E softened, see above)
-  youngs_modulus: 1.0e7      # Pa
+  youngs_modulus: 1.0e+7     # Pa
   poisson_ratio: 0.24
   density: 2500.0            # kg/m^3
   restitution: 0.9           # glass-glass

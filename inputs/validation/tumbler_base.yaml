@@ -20,7 +20,7 @@ name: val-tumbler
 engine: liggghts
 gravity: 1.0
 material:
-  youngs_modulus: 7.0e7      # Pa
+  youngs_modulus: 7.0e+7     # Pa
   poisson_ratio: 0.24
   density: 2500.0            # kg/m^3
   restitution: 0.97

@@ -1,0 +1,280 @@
+"""The validation report: built from the tiny real runs, opened in headless Chromium, and its refusals."""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granflow import physics, report
+from granflow.errors import GranflowError, RunDirError
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="session")
+def chromium() -> Path:
+    """Debian's chromium, installed with apt-get when missing (once per machine)."""
+    if not CHROMIUM.exists():
+        if os.geteuid() != 0:
+            pytest.fail(f"{CHROMIUM} is missing and installing it needs root: apt-get install chromium")
+        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+        for cmd in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", "chromium"]):
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+            if r.returncode != 0:
+                pytest.fail(f"{' '.join(cmd)} failed: {r.stderr[-2000:]}")
+    assert CHROMIUM.exists()
+    return CHROMIUM
+
+
+def run_chromium(exe: Path, html: Path, tmp: Path, *args: str) -> subprocess.CompletedProcess:
+    profile = tmp / "chromium-profile"
+    profile.mkdir(exist_ok=True)
+    cmd = [str(exe), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args, html.resolve().as_uri()]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r
+
+
+def render_tiny(tiny_runs, out: Path) -> tuple[report.Report, Path, Path]:
+    inputs = report.collect([tiny_runs["hopper"].run_dir, tiny_runs["tumbler"].run_dir])
+    rep = report.build_report(inputs)
+    html, md = report.write_report(rep, out)
+    return rep, html, md
+
+
+@pytest.fixture(scope="module")
+def tiny_report(tiny_runs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return render_tiny(tiny_runs, out)
+
+
+# ---------------------------------------------------------------- content
+
+def test_report_content_comes_from_the_run_directories(tiny_runs, tiny_report):
+    rep, html_path, md_path = tiny_report
+    html, md = html_path.read_text(), md_path.read_text()
+    hop = json.loads((tiny_runs["hopper"].run_dir / "results.json").read_text())
+    tum = json.loads((tiny_runs["tumbler"].run_dir / "results.json").read_text())
+    man = json.loads((tiny_runs["hopper"].run_dir / "manifest.json").read_text())
+    assert [s.kind for s in rep.studies] == ["hopper", "tumbler"]
+    # the engine and version come from the manifest
+    assert man["engine_version"] in html and man["engine_version"] in md
+    # the numbers in the tables are the run's results, formatted
+    w = f"{hop['mass_rate_kg_s'] * 1e3:.3g} ± {hop['mass_rate_stderr_kg_s'] * 1e3:.3g}"
+    assert w in html and w in md
+    expected_pred = physics.beverloo_rate(hop["bulk_density_kg_m3"], hop["orifice_diameter_m"],
+                                          hop["particle_diameter_m"])
+    assert f"{expected_pred * 1e3:.4g}" in md
+    assert f"{tum['angle_deg']:.2f} deg" in md
+    hopper_study = rep.studies[0]
+    ratio_check = next(c for c in hopper_study.checks if c.name.startswith("W / W_Beverloo"))
+    ratio = hop["mass_rate_kg_s"] / expected_pred
+    assert ratio_check.status == ("pass" if abs(ratio - 1) <= 0.10 else "fail")
+    # one D only: no fit, said so; the tiny silo is outside the validity limits, said so
+    assert any("needs at least 2 orifice diameters" in n for n in hopper_study.notes)
+    assert any("outside the Beverloo validity limits" in n for n in hopper_study.notes)
+    drum = rep.studies[1]
+    angle_check = next(c for c in drum.checks if c.name.startswith("angle at Fr"))
+    ref_angle = 41.4  # Fr = 1e-2 is a tabulated point
+    assert angle_check.status == ("pass" if abs(tum["angle_deg"] - ref_angle) <= 3 else "fail")
+    assert next(c for c in drum.checks if c.name.startswith("collapse")).status == "n/a"
+    # pass/fail counts in the summary add up
+    c = rep.counts
+    assert f"{c['pass']} pass, {c['fail']} fail, {c['n/a']} n/a" in md
+
+
+def test_html_is_self_contained_with_png_figures(tiny_report):
+    rep, html_path, _ = tiny_report
+    html = html_path.read_text()
+    srcs = re.findall(r'<img[^>]*\ssrc="([^"]+)"', html)
+    n_fig = sum(len(s.figures) for s in rep.studies)
+    assert n_fig == 3 and len(srcs) == n_fig  # rate vs D; angle vs Fr; angle series
+    for s in srcs:
+        assert s.startswith("data:image/png;base64,")
+        blob = base64.b64decode(s.split(",", 1)[1], validate=True)
+        assert blob.startswith(PNG_MAGIC) and len(blob) > 5000
+    for attr in re.findall(r'\s(?:src|href)="([^"]+)"', html):
+        assert attr.startswith(("data:", "#")), f"external resource {attr!r}"
+    assert "<link" not in html and "@import" not in html
+
+
+# ---------------------------------------------------------------- in the browser
+
+def _pixels(png: Path) -> np.ndarray:
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)
+    return (img[..., :3] * 255).astype(np.int16) if img.dtype != np.uint8 else img[..., :3].astype(np.int16)
+
+
+def test_report_renders_in_headless_chromium(chromium, tiny_report, tmp_path):
+    rep, html_path, _ = tiny_report
+    shot = tmp_path / "report.png"
+    run_chromium(chromium, html_path, tmp_path, f"--screenshot={shot}", "--window-size=1200,2000")
+    assert shot.read_bytes().startswith(PNG_MAGIC)
+    px = _pixels(shot)
+    assert px.shape[:2] == (2000, 1200)
+    not_white = np.any(px < 235, axis=2)
+    assert 0.02 < not_white.mean() < 0.8, "screenshot is blank (or solid)"
+    assert px.std() > 20
+    # the plots are drawn: matplotlib's first colour (31, 119, 180) appears, and the PASS/FAIL cells' colours
+    blue = np.all(np.abs(px - np.array([31, 119, 180])) < 30, axis=2).sum()
+    assert blue > 200, f"only {blue} plot-blue pixels: figures not shown"
+    cells = (np.all(np.abs(px - np.array([200, 240, 200])) < 12, axis=2).sum()
+             + np.all(np.abs(px - np.array([246, 196, 196])) < 12, axis=2).sum())
+    assert cells > 500, "no pass/fail cells visible"
+
+    dom = run_chromium(chromium, html_path, tmp_path, "--dump-dom").stdout
+    n = sum(len(s.figures) for s in rep.studies)
+    assert len(re.findall(r"<img\s", dom)) == n
+    assert f'data-images-decoded="{n}/{n}"' in dom
+    sizes = re.findall(r'data-decoded="(\d+)x(\d+)"', dom)
+    assert len(sizes) == n and all(int(w) >= 600 and int(h) >= 300 for w, h in sizes)
+
+
+def test_broken_image_is_caught_by_the_dom_check(chromium, tiny_report, tmp_path):
+    """The decoded-image check can fail: a corrupt PNG payload shows up as not decoded."""
+    _, html_path, _ = tiny_report
+    html = html_path.read_text()
+    first = html.index("data:image/png;base64,") + len("data:image/png;base64,")
+    broken = html[:first] + "iVBORw0KGgoAAAANSUhEUgAAAAEAAAAB" + html[html.index('"', first):]
+    bad = tmp_path / "broken.html"
+    bad.write_text(broken)
+    dom = run_chromium(chromium, bad, tmp_path, "--dump-dom").stdout
+    assert 'data-images-decoded="2/3"' in dom
+    assert 'data-decoded="no"' in dom
+
+
+# ---------------------------------------------------------------- refusals
+
+def test_incomplete_or_altered_runs_are_refused(tiny_runs, tmp_path):
+    src = tiny_runs["hopper"].run_dir
+    with pytest.raises(report.ReportError, match="neither a sweep directory"):
+        report.collect([tmp_path])
+    with pytest.raises(report.ReportError, match="no such"):
+        report.collect([tmp_path / "nothing"])
+    with pytest.raises(report.ReportError, match="no inputs"):
+        report.collect([])
+    half = tmp_path / "half"
+    shutil.copytree(src, half)
+    (half / "manifest.json").unlink()
+    with pytest.raises(RunDirError, match="incomplete .no manifest.json.: not a complete run"):
+        report.collect([half])
+    altered = tmp_path / "altered"
+    shutil.copytree(src, altered)
+    res = json.loads((altered / "results.json").read_text())
+    res["mass_rate_kg_s"] *= 2
+    (altered / "results.json").write_text(json.dumps(res))
+    with pytest.raises(RunDirError, match="results.json was altered"):
+        report.collect([altered])
+    assert issubclass(report.ReportError, GranflowError)
+
+
+def test_sweep_file_not_yet_run(tiny_runs, tmp_path):
+    study = Path(__file__).resolve().parent.parent / "inputs" / "validation" / "hopper_beverloo.yaml"
+    with pytest.raises(report.ReportError, match="run 'granflow sweep .*hopper_beverloo.yaml"):
+        report.collect([study], runs_root=tmp_path)
+    with pytest.raises(report.ReportError, match="none of the inputs holds a complete run"):
+        report.collect([study], runs_root=tmp_path, allow_incomplete=True)
+    inputs = report.collect([study, tiny_runs["tumbler"].run_dir], runs_root=tmp_path, allow_incomplete=True)
+    assert list(inputs.skipped) == ["hopper_beverloo"]
+    rep = report.build_report(inputs)
+    html, md = report.write_report(rep, tmp_path / "rep")
+    assert "Left out" in md.read_text() and "hopper_beverloo" in html.read_text()
+
+
+def test_sweep_directory_with_a_missing_point(tiny_runs, tmp_path):
+    out = tmp_path / "out"
+    done = out / tiny_runs["hopper"].run_dir.name
+    shutil.copytree(tiny_runs["hopper"].run_dir, done)
+    sweep_dir = out / "sweeps" / "mini-0000"
+    sweep_dir.mkdir(parents=True)
+    # run_dir as the sweep wrote it (relative to where it ran): found through the sweep's out root
+    points = {"sweep": "mini", "points": {
+        "0000": {"scene_id": "x", "run_dir": f"elsewhere/{done.name}", "overrides": {"geometry.orifice_diameter": 0.008}},
+        "0001": {"scene_id": "y", "run_dir": "elsewhere/hopper-000000000000", "overrides": {}}}}
+    (sweep_dir / "points.json").write_text(json.dumps(points))
+    with pytest.raises(RunDirError, match="1 of 2 points are not complete runs .point 0001"):
+        report.collect([sweep_dir])
+    inputs = report.collect([sweep_dir], allow_incomplete=True)
+    assert [r.run_dir for r in inputs.studies["mini"]] == [done]
+    rep = report.build_report(inputs)
+    assert rep.studies[0].name == "mini"
+    assert any("point 0001" in n for n in rep.studies[0].notes)
+    assert rep.studies[0].runs[0]["overrides"] == "geometry.orifice_diameter = 0.008"
+
+
+def test_cli_subcommand_writes_both_files(tiny_runs, tmp_path, capsys):
+    parser = argparse.ArgumentParser(prog="granflow")
+    report.register(parser.add_subparsers())
+    args = parser.parse_args(["report", str(tiny_runs["tumbler"].run_dir), "-o", str(tmp_path / "rep")])
+    assert args.func(args) == 0
+    assert (tmp_path / "rep" / "report.html").exists() and (tmp_path / "rep" / "report.md").exists()
+    assert "1 studies" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------- studies from in-memory records
+
+def _record(kind: str, results: dict, scene: dict, name: str) -> report.RunRecord:
+    manifest = {"kind": kind, "name": name, "scene_id": name, "engine": "liggghts",
+                "engine_version": "LIGGGHTS test", "np": 1, "wall_time_s": 1.0, "steps": 10}
+    return report.RunRecord(Path(f"/nonexistent/{name}"), manifest, {"kind": kind, **results}, scene, "s")
+
+
+def test_hopper_study_fits_c_and_k_and_flags_the_cone():
+    d, rho, g = 0.004, 1500.0, physics.STANDARD_GRAVITY
+    recs = []
+    for i, dd in enumerate(d * np.array([5, 6.5, 8, 10, 12])):
+        w = 0.60 * rho * math.sqrt(g) * (dd - 1.6 * d) ** 2.5
+        recs.append(_record("hopper", {"mass_rate_kg_s": w, "mass_rate_stderr_kg_s": 0.01 * w,
+                                       "bulk_density_kg_m3": rho, "packing_fraction": 0.6,
+                                       "orifice_diameter_m": dd, "particle_diameter_m": d},
+                            {"gravity": 1.0, "geometry": {"kind": "hopper", "silo_diameter": 0.172,
+                                                           "bottom": "flat", "fill_height": 0.11}}, f"p{i}"))
+    w_flat = recs[2].results["mass_rate_kg_s"]
+    cone = _record("hopper", {"mass_rate_kg_s": 1.3 * w_flat, "mass_rate_stderr_kg_s": 0.01 * w_flat,
+                              "bulk_density_kg_m3": rho, "orifice_diameter_m": 8 * d, "particle_diameter_m": d},
+                   {"gravity": 1.0, "geometry": {"kind": "hopper", "silo_diameter": 0.172, "bottom": "conical",
+                                                  "cone_half_angle": 30.0, "fill_height": 0.17}}, "cone")
+    from granflow import validation as val
+
+    st = report.hopper_study("bev", "test", recs + [cone], val.load_beverloo(), recs)
+    fit_table = next(t for t in st.tables if t.title.startswith("Beverloo fit"))
+    c_txt = fit_table.rows[0][1]
+    c_val, c_err = (float(x) for x in c_txt.split(" ± "))
+    assert abs(c_val - 0.60) < 1e-6 + c_err and abs(float(fit_table.rows[1][1].split(" ± ")[0]) - 1.6) < 1e-3
+    status = {c.name: c.status for c in st.checks}
+    assert status["fitted C in the quoted range"] == "pass" and status["fitted k in the quoted range"] == "pass"
+    cone_check = next(c for c in st.checks if c.name.startswith("cone factor"))
+    assert cone_check.status == "pass" and "1.3" in cone_check.value  # 1.3 lies in the F band 1.21-1.58
+    assert len(st.figures) == 2  # W vs D, W^(2/5) vs D
+
+
+def test_tumbler_study_collapse_and_reference():
+    recs = []
+    for i, (fr, g, a) in enumerate([(1e-2, 1.0, 41.0), (1e-2, 5.0, 42.5), (1e-2, 25.0, 41.2), (1e-3, 1.0, 35.5)]):
+        recs.append(_record("tumbler", {"angle_deg": a, "angle_stderr_deg": 0.3, "froude": fr, "per_frame_deg": [a] * 5,
+                                        "regime": "cascading", "flowing_layer_d": 5.0},
+                            {"gravity": g, "particles": {"diameter": 0.002}, "geometry": {"radius": 0.03},
+                             "material": {}, "run": {"dump": {"interval": 0.03}}}, f"t{i}"))
+    from granflow import validation as val
+
+    st = report.tumbler_study("drum", "test", recs, val.load_drum_reference())
+    status = {c.name.split(" (")[0]: c.status for c in st.checks}
+    assert status["angle at Fr = 0.01, 1 g"] == "pass" and status["angle at Fr = 0.001, 1 g"] == "pass"
+    collapse = next(c for c in st.checks if c.name.startswith("collapse"))
+    assert collapse.status == "fail" and collapse.value == "1.50 deg"  # 42.5 - 41.0 > 1 deg
+    assert len(st.figures) == 2
