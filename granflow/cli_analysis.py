@@ -136,6 +136,6 @@ def cmd_repose(args: argparse.Namespace) -> int:
         print(f"flowing layer: {res.flowing_layer_m * 1e3:.3g} mm = {res.flowing_layer_d:.3g} d "
               f"(d = {res.diameter_m * 1e3:.3g} mm)")
     else:
-        print("flowing layer: n/a (needs vx vy vz in the dump)")
+        print(f"flowing layer: n/a ({res.flowing_layer_note})")
     print(f"regime: {res.regime}")
     return 0

@@ -61,6 +61,7 @@ class ReposeResult:
     airborne_fraction: float | None = None
     centroid_offset: float | None = None  # median |centroid - axis| / R over frames
     omega_rad_s: float | None = None
+    flowing_layer_note: str = ""  # why flowing_layer_m is None, if it is
 
     def to_dict(self) -> dict:
         """JSON-ready dict with the keys the pipeline stores."""
@@ -437,14 +438,20 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
     else:
         regime = "rolling"
     layer_m, w_est = (None, None)
+    note = ""
     if layer.complete and layer.depth:
         layer_m, w_est = layer.thickness(d, radius, layer_method=layer_method, layer_fraction=layer_fraction,
                                          omega=omega)
+        if layer_m is None:
+            note = "no down-slope flow at the chord middle (or too few particles there)"
+    else:
+        note = "the dump has no vx vy vz"
     return ReposeResult(
         angle_deg=mean, angle_stderr_deg=se, frames=len(angles), per_frame_deg=angles,
         flowing_layer_m=layer_m, flowing_layer_d=None if layer_m is None else layer_m / d,
         regime=regime, diameter_m=d, definition=definition, timesteps=steps,
         frames_skipped=skipped, s_shape=s_shape, airborne_fraction=air, centroid_offset=cen, omega_rad_s=w_est,
+        flowing_layer_note=note,
     )
 
 

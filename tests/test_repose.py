@@ -92,6 +92,7 @@ def test_no_velocities_no_flowing_layer():
     scene = DrumScene(length=0.02)
     res = run(scene, frames_of(scene, 3, seed=1, drop=("vx", "vy", "vz")))
     assert res.flowing_layer_m is None and res.flowing_layer_d is None
+    assert "no vx vy vz" in res.flowing_layer_note
     d = res.to_dict()
     assert d["flowing_layer_m"] is None
     assert set(d) == {"angle_deg", "angle_stderr_deg", "frames", "per_frame_deg", "flowing_layer_m",
