@@ -443,7 +443,7 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
         layer_m, w_est = layer.thickness(d, radius, layer_method=layer_method, layer_fraction=layer_fraction,
                                          omega=omega)
         if layer_m is None:
-            note = "no down-slope flow at the chord middle (or too few particles there)"
+            note = "no down-slope flow at the chord middle, or too few particles there"
     else:
         note = "the dump has no vx vy vz"
     return ReposeResult(
