@@ -150,14 +150,20 @@ def _phi_profile(n_i: np.ndarray, r_i: np.ndarray, grid: np.ndarray, area: float
     return math.pi * a.sum(axis=0) / area
 
 
-def _neighbour_counts(P: np.ndarray, cand: np.ndarray, cutoff: float) -> np.ndarray:
-    """Number of neighbours within ``cutoff`` of each point P[cand] among all P (3-D, brute force in blocks)."""
+def _neighbour_counts(P: np.ndarray, cand: np.ndarray, pool: np.ndarray, cutoff: float) -> np.ndarray:
+    """Neighbours within ``cutoff`` of each point P[cand] among P[pool] (3-D, brute force in blocks).
+
+    ``pool`` must contain every point that can be that close to a candidate (and the candidates)."""
     out = np.zeros(cand.size, dtype=np.int64)
+    if cand.size == 0:
+        return out
     c2 = cutoff * cutoff
-    for k in range(0, cand.size, 512):
-        idx = cand[k:k + 512]
-        d2 = ((P[idx, None, :] - P[None, :, :]) ** 2).sum(axis=2)
-        out[k:k + 512] = (d2 <= c2).sum(axis=1) - 1
+    Q = P[pool]
+    step = max(1, 2_000_000 // max(1, pool.size))  # keep the distance block near 50 MB
+    for k in range(0, cand.size, step):
+        idx = cand[k:k + step]
+        d2 = ((P[idx, None, :] - Q[None, :, :]) ** 2).sum(axis=2)
+        out[k:k + step] = (d2 <= c2).sum(axis=1) - 1
     return out
 
 
@@ -253,7 +259,9 @@ def fit_free_surface(pq: np.ndarray, r: np.ndarray, axial: np.ndarray, R: float,
                 m = np.nonzero(which == k)[0]
                 if min_neighbours > 0 and m.size:
                     near = m[n[m] > line_n - 4 * d]
-                    cnt = _neighbour_counts(P3, near, neighbour_cutoff_d * d)
+                    cut = neighbour_cutoff_d * d
+                    pool = np.nonzero((s >= edges[k] - cut) & (s < edges[k + 1] + cut) & (n > line_n - 4 * d - cut))[0]
+                    cnt = _neighbour_counts(P3, near, pool, cut)
                     m = np.concatenate([m[n[m] <= line_n - 4 * d], near[cnt >= min_neighbours]])
                 if m.size >= 5:
                     heights[k] = float(np.percentile(n[m], percentile))
