@@ -347,8 +347,8 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
     the lab-frame velocity first changes sign; ``"relative"``: depth where the velocity
     relative to solid-body rotation (``omega`` [rad/s] about +axis, fitted to particles
     near the wall if None) falls below ``layer_fraction`` of its surface value.
-    Regime: centrifuging if no surface is found in most frames and the particles' centroid
-    sits within 0.05 R of the axis (a ring on the wall), or ``froude`` >= 1; else
+    Regime: centrifuging if no surface is found in most frames and either the particles'
+    centroid sits within 0.05 R of the axis (a ring on the wall) or ``froude`` >= 1; else
     cataracting if the airborne fraction (particles > ``airborne_d`` d above the
     surface line) exceeds ``cataract_airborne``; else cascading if the surface's S-shape
     (max cubic-minus-line deviation per chord length) exceeds ``s_shape_threshold``;
