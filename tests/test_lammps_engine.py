@@ -16,6 +16,7 @@ import pytest
 
 from granflow.deck import deck_context, render_deck
 from granflow.dumps import read_frames
+from granflow.earlystop import write_control
 from granflow.engines.lammps import Sample, find_lammps, lammps_context, run_deck, split_commands
 from granflow.errors import BlowUpError, EngineError, EngineNotFound
 from granflow.plan import make_plan
@@ -171,6 +172,7 @@ def render_into(data: dict, run_dir: Path):
     (run_dir / "dump").mkdir(exist_ok=True)
     deck = run_dir / "in.lammps"
     deck.write_text(render_deck(scene, {**deck_context(scene), **lammps_context(scene)}))
+    write_control(run_dir, False)  # the early-stop switch the deck includes (granflow.earlystop)
     return scene, deck
 
 
@@ -316,3 +318,14 @@ def test_mpi_run_uses_mpich_and_gives_the_same_trajectory(lammps_available, tmp_
         bad = tmp_path / "in.bad"
         bad.write_text("units si\nfrobnicate\n")
         run_deck(bad, tmp_path / "np2bad", np=2, progress=False)
+
+
+def test_in_process_loops_follow_lammps_label_jump_next_semantics(lammps_available, tmp_path):
+    deck = tmp_path / "in.loop"
+    deck.write_text("units si\nvariable i loop 3\nlabel again\nprint \"ITER ${i}\"\n"
+                    "if \"${i} == 2\" then \"print 'SKIPPED?'\" \"jump SELF two\"\n"
+                    "print \"AFTER ${i}\"\nlabel two\nnext i\njump SELF again\nprint \"DONE\"\n")
+    run_deck(deck, tmp_path, progress=False)
+    out = [ln for ln in (tmp_path / "log.lammps").read_text().splitlines()
+           if ln.split()[:1] and ln.split()[0] in ("ITER", "AFTER", "DONE", "SKIPPED?")]
+    assert out == ["ITER 1", "AFTER 1", "ITER 2", "SKIPPED?", "ITER 3", "AFTER 3", "DONE"]

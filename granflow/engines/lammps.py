@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from granflow.engines import EngineRun
-from granflow.engines.logwatch import LogFollower
+from granflow.engines.logwatch import LogFollower, LogState
 from granflow.errors import BlowUpError, EngineError, EngineNotFound, GranflowError
 
 __all__ = [
@@ -54,7 +54,6 @@ __all__ = [
 
 WATCH_FIX_ID = "granflow_watch"
 _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
-_LOOP_COMMANDS = frozenset({"label", "jump", "next"})
 
 
 @dataclass(frozen=True)
@@ -63,9 +62,11 @@ class Sample:
 
     step: timestep; time_s: simulated time [s] (NaN if unknown); natoms: atom count;
     ke_J: translational kinetic energy sum(m v^2 / 2) [J]; ke_rot_J: rotational kinetic
-    energy of spheres [J]; max_speed: largest particle speed [m/s]. In-process runs also
-    pass ``lmp``, the live ``lammps`` object (read-only use, please); runs watched through
-    the log pass ``thermo``, the last thermo row by column name, and NaN for what it lacks.
+    energy of spheres [J]; max_speed: largest particle speed [m/s] (NaN under MPI).
+    ``log`` is the :class:`~granflow.engines.logwatch.LogState` of the log so far, so a
+    sample also answers ``phase``, ``last_row``, ``marks``... like the LIGGGHTS runner's
+    watch argument. In-process runs also pass ``lmp``, the live ``lammps`` object (read
+    it, do not run commands on it).
     """
 
     step: int
@@ -74,8 +75,18 @@ class Sample:
     ke_J: float
     ke_rot_J: float = math.nan
     max_speed: float = math.nan
-    thermo: Mapping[str, float] = field(default_factory=dict)
+    log: LogState = field(default_factory=LogState)
     lmp: Any = None
+
+    def __getattr__(self, name: str) -> Any:  # phase, last_row, columns, marks, ... from the log
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(object.__getattribute__(self, "log"), name)
+
+    @property
+    def thermo(self) -> Mapping[str, float]:
+        """The last thermo row, by column name."""
+        return self.log.last_row
 
 
 Watch = Callable[[Sample], "bool | None"]
@@ -375,8 +386,9 @@ class _InProcess:
     """Feeds one deck to a live LAMMPS instance, command by command."""
 
     def __init__(self, lmp: Any, *, watch: Watch | None, progress: _Progress, every: int,
-                 deadline: float | None = None) -> None:
+                 deadline: float | None = None, log_path: Path | None = None) -> None:
         self.lmp = lmp
+        self.follower = LogFollower(log_path) if log_path is not None else None
         self.deadline = deadline
         self.watch = watch
         self.progress = progress
@@ -404,8 +416,12 @@ class _InProcess:
                 rot = 0.5 * float(np.dot(0.4 * m * r * r, np.einsum("ij,ij->i", w, w)))
         dt = lmp.extract_global("dt")
         t = lmp.extract_global("atime") + (step - lmp.extract_global("atimestep")) * dt
+        log = LogState()
+        if self.follower is not None:
+            lmp.flush_buffers()
+            log = self.follower.poll()
         return Sample(step=step, time_s=float(t), natoms=int(lmp.get_natoms()), ke_J=ke,
-                      ke_rot_J=rot, max_speed=vmax, lmp=lmp)
+                      ke_rot_J=rot, max_speed=vmax, log=log, lmp=lmp)
 
     def callback(self, _caller: Any, step: int, nlocal: int, *_arrays: Any) -> None:
         # Called by fix external inside the run; exceptions must not escape into ctypes.
@@ -432,6 +448,19 @@ class _InProcess:
         lmp.command(f"fix {WATCH_FIX_ID} all external pf/callback {self.every} 1")
         lmp.set_fix_external_callback(WATCH_FIX_ID, self.callback, None)
 
+    def mark(self) -> None:
+        """Progress origin for runs started by the next command."""
+        self.step0, self.base = int(self.lmp.extract_global("ntimestep")), self.progress.done
+
+    def raise_failure(self) -> None:
+        """Re-raise what a callback caught during the last command (a run inside an ``if``)."""
+        if self.failure is not None:
+            err, self.failure = self.failure, None
+            raise err
+        if self.soft_stop:
+            self.soft_stop = False
+            self.lmp.command("timer timeout off")
+
     def run_command(self, cmd: str) -> None:
         lmp = self.lmp
         self.ensure_watch_fix()
@@ -442,61 +471,113 @@ class _InProcess:
         self.step0, self.base = step0, self.progress.done
         lmp.command(cmd)
         self.progress.to(self.base + int(lmp.extract_global("ntimestep")) - step0)
-        if self.failure is not None:
-            raise self.failure
-        if self.soft_stop:  # the deck's next run must not inherit the watch's soft stop
-            self.soft_stop = False
-            lmp.command("timer timeout off")
+        self.raise_failure()  # also clears a soft stop: the deck's next run must not inherit it
 
 
-_QUIT_IN_IF = re.compile(r'"quit(\s+(-?\d+))?\s*"')
 QUIT_VARIABLE = "granflow_quit"
+JUMP_VARIABLE = "granflow_jump"
+_QUOTED = re.compile(r'"([^"]*)"|\'([^\']*)\'')
 
 
-def _emulate_quit(cmd: str) -> str:
-    """In-process, ``quit`` would end Python itself: turn it into setting a variable."""
-    words = cmd.split()
-    if words and words[0] == "quit":
-        return f"variable {QUIT_VARIABLE} string {words[1] if len(words) > 1 else 0}"
-    if words and words[0] == "if":
-        return _QUIT_IN_IF.sub(lambda m: f'"variable {QUIT_VARIABLE} string {m.group(2) or 0}"', cmd)
-    return cmd
+def _rewrite_branches(cmd: str) -> str:
+    """In an ``if`` command, turn ``quit [N]`` and ``jump SELF label`` branches into setting
+    granflow variables the interpreter acts on (in-process, quit would end Python and
+    jump SELF has no file to re-read)."""
+
+    def sub(m: re.Match[str]) -> str:
+        body = m.group(1) if m.group(1) is not None else m.group(2)
+        words = body.split()
+        if words and words[0] == "quit" and len(words) <= 2:
+            return f'"variable {QUIT_VARIABLE} string {words[1] if len(words) > 1 else 0}"'
+        if len(words) == 3 and words[0] == "jump" and words[1] == "SELF":
+            return f'"variable {JUMP_VARIABLE} string {words[2]}"'
+        return m.group(0)
+
+    head, sep, tail = cmd.partition(" then ")
+    return head + sep + _QUOTED.sub(sub, tail) if sep else cmd
+
+
+class _Interpreter:
+    """Executes a deck's commands one by one on a live LAMMPS, with LAMMPS' own semantics
+    for what the library interface cannot do itself: ``label``, ``jump SELF [label]``
+    (also inside ``if``), the jump skipped after an exhausted ``next``, and ``quit``."""
+
+    def __init__(self, lmp: Any, deck: Path, commands: list[tuple[int, str]], runner: _InProcess) -> None:
+        self.lmp, self.deck, self.commands, self.runner = lmp, deck, commands, runner
+        self.labels: dict[str, int] = {}
+        for i, (_, c) in enumerate(commands):
+            w = c.split()
+            if w[0] == "label" and len(w) > 1:
+                self.labels.setdefault(w[1], i)
+
+    def goto(self, label: str, lineno: int) -> int:
+        if label not in self.labels:
+            raise EngineError(f"LAMMPS ERROR: Label {label} not found in deck [{self.deck.name}:{lineno}]",
+                              exit_status=1)
+        return self.labels[label] + 1
+
+    def run(self) -> int:
+        """Execute the deck; returns the quit status (0 when it ran to its end)."""
+        lmp, pc, skip_jump = self.lmp, 0, False
+        while pc < len(self.commands):
+            lineno, cmd = self.commands[pc]
+            pc += 1
+            words = cmd.split()
+            word = words[0]
+            if word == "label":
+                continue
+            if word == "jump":
+                if len(words) < 2 or words[1] != "SELF":
+                    raise EngineError(f"LAMMPS: in-process runs only jump within the deck (jump SELF), "
+                                      f"not {' '.join(words[1:2])} [{self.deck.name}:{lineno}]", exit_status=1)
+                if skip_jump:
+                    skip_jump = False
+                    continue
+                pc = self.goto(words[2], lineno) if len(words) > 2 else 0
+                continue
+            if word == "quit":
+                return int(words[1]) if len(words) > 1 else 0
+            if word == "if":
+                cmd = _rewrite_branches(cmd)
+                self.runner.ensure_watch_fix()  # a branch may run
+                self.runner.mark()
+            if word == "run":
+                _guard(lmp, self.deck, lineno, cmd, lambda c=cmd: self.runner.run_command(c))
+            else:
+                _guard(lmp, self.deck, lineno, cmd, lambda c=cmd: lmp.command(c))
+                self.runner.raise_failure()
+            if word == "next":
+                # LAMMPS deletes exhausted next-variables and skips the following jump
+                skip_jump = skip_jump or any(not lmp.has_id("variable", v) for v in words[1:])
+            elif word == "if":
+                if lmp.has_id("variable", QUIT_VARIABLE):
+                    return int(float(lmp.extract_variable(QUIT_VARIABLE)))
+                if lmp.has_id("variable", JUMP_VARIABLE):
+                    label = lmp.extract_variable(JUMP_VARIABLE)
+                    lmp.command(f"variable {JUMP_VARIABLE} delete")
+                    pc = self.goto(str(label), lineno)
+        return 0
 
 
 def _run_in_process(deck: Path, workdir: Path, log_path: Path, *, progress: bool, watch: Watch | None,
                     every: int, variables: Mapping[str, Any] | None, total_steps: int | None,
                     timeout: float | None) -> tuple[int, list[str]]:
-    text = deck.read_text()
-    commands = split_commands(text)
+    commands = split_commands(deck.read_text())
     cmdargs = ["-log", str(log_path), "-screen", "none", "-nocite", *_var_args(variables)]
     command = ["python:lammps", "-in", str(deck), *cmdargs]
-    loops = any(_first_word(c) in _LOOP_COMMANDS for _, c in commands)
+    with contextlib.suppress(FileNotFoundError):
+        log_path.unlink()
     lmp = _open(cmdargs)
     bar = _Progress(progress, deck.name)
     if total_steps:
         bar.add_total(total_steps)
-    status = 0
     try:
         with _chdir(workdir):
-            if loops:
-                # label/jump need LAMMPS' own file reader: no live callback, no progress
-                _guard(lmp, deck, 0, f"include {deck}", lambda: lmp.file(str(deck)))
-                return 0, command
             deadline = None if timeout is None else time.monotonic() + timeout
-            runner = _InProcess(lmp, watch=watch, progress=bar, every=every, deadline=deadline)
+            runner = _InProcess(lmp, watch=watch, progress=bar, every=every, deadline=deadline,
+                                log_path=log_path)
             runner.preset_total = bool(total_steps)
-            for lineno, cmd in commands:
-                word = _first_word(cmd)
-                cmd = _emulate_quit(cmd)
-                if word == "run":
-                    _guard(lmp, deck, lineno, cmd, lambda c=cmd: runner.run_command(c))
-                else:
-                    if word == "if":
-                        runner.ensure_watch_fix()  # an if-branch may run
-                    _guard(lmp, deck, lineno, cmd, lambda c=cmd: lmp.command(c))
-                if QUIT_VARIABLE in cmd and lmp.has_id("variable", QUIT_VARIABLE):
-                    status = int(float(lmp.extract_variable(QUIT_VARIABLE)))
-                    break
+            status = _Interpreter(lmp, deck, commands, runner).run()
         return status, command
     finally:
         bar.close()
@@ -524,62 +605,17 @@ def _guard(lmp: Any, deck: Path, lineno: int, cmd: str, fn: Callable[[], None]) 
 # MPI runner (subprocess), watched through its log
 
 
-_RUN_ECHO = re.compile(r"^run\s+(\d+)(\s|$)")
 
 
-class _LogWatcher:
-    """Incremental reader of a LAMMPS log: thermo rows and ``run N`` echoes."""
+def _sample_from_log(state: LogState) -> Sample:
+    row = state.last_row
 
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.pos = 0
-        self.buf = ""
-        self.columns: list[str] | None = None
-        self.rows: list[dict[str, float]] = []
-        self.runs: list[int] = []
-
-    def poll(self) -> None:
-        try:
-            with self.path.open("r", errors="replace") as fh:
-                fh.seek(self.pos)
-                chunk = fh.read()
-                self.pos = fh.tell()
-        except OSError:
-            return
-        self.buf += chunk
-        *lines, self.buf = self.buf.split("\n")
-        for line in lines:
-            words = line.split()
-            if not words:
-                continue
-            if words[0] == "Step":
-                self.columns = words
-                continue
-            m = _RUN_ECHO.match(line.strip())
-            if m:
-                self.runs.append(int(m.group(1)))
-                continue
-            if self.columns and len(words) == len(self.columns):
-                try:
-                    vals = [float(w) for w in words]
-                except ValueError:
-                    self.columns = None if line.startswith("Loop time") else self.columns
-                    continue
-                self.rows.append(dict(zip(self.columns, vals)))
-            elif line.startswith("Loop time"):
-                self.columns = None
-
-
-def _sample_from_thermo(row: Mapping[str, float]) -> Sample:
     def pick(*names: str) -> float:
-        for n in names:
-            if n in row:
-                return float(row[n])
-        return math.nan
+        return next((float(row[n]) for n in names if n in row), math.nan)
 
-    ke = pick("c_ke_t", "c_ke", "KinEng")
-    return Sample(step=int(row.get("Step", 0)), time_s=pick("Time"), natoms=int(pick("Atoms") if "Atoms" in row else -1),
-                  ke_J=ke, thermo=dict(row))
+    natoms = pick("Atoms")
+    return Sample(step=state.step, time_s=pick("Time"), natoms=-1 if math.isnan(natoms) else int(natoms),
+                  ke_J=pick("c_ke_t", "c_ke", "KinEng"), ke_rot_J=pick("c_ke_r"), log=state)
 
 
 def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: bool, watch: Watch | None,
@@ -593,61 +629,56 @@ def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: b
     if total_steps:
         bar.add_total(total_steps)
     deadline = None if timeout is None else time.monotonic() + timeout
-    watcher = _LogWatcher(log_path)
-    seen_runs = 0
-    done_rows = 0
+    follower = LogFollower(log_path)
+    first_step: int | None = None
+    last_seen = -1
     failure: BaseException | None = None
-    proc = subprocess.Popen(command, cwd=workdir, env=_child_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True)
-    out = b""
-    try:
-        while True:
-            finished = proc.poll() is not None
-            watcher.poll()
-            for n in watcher.runs[seen_runs:]:
-                if not total_steps:
-                    bar.add_total(n)
-            seen_runs = len(watcher.runs)
-            rows = watcher.rows[done_rows:]
-            done_rows = len(watcher.rows)
-            for row in rows:
-                s = _sample_from_thermo(row)
-                try:
-                    if not math.isnan(s.ke_J):
-                        _check_finite(s)
-                    if watch is not None:
-                        watch(s)  # a True return cannot end one run of a separate process: ignored
-                except BaseException as err:  # noqa: BLE001
-                    failure = err
+    with open(workdir / "stdout.txt", "wb") as out:
+        proc = subprocess.Popen(command, cwd=workdir, env=_child_env(), stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        try:
+            while True:
+                finished = proc.poll() is not None
+                state = follower.poll()
+                if state.last_row and state.step != last_seen:
+                    last_seen = state.step
+                    first_step = state.step if first_step is None else first_step
+                    bar.to(state.step - first_step)
+                    s = _sample_from_log(state)
+                    try:
+                        if not math.isnan(s.ke_J):
+                            _check_finite(s)
+                        if watch is not None:
+                            watch(s)  # a True return cannot end one run of another process: ignored
+                    except BaseException as err:  # noqa: BLE001
+                        failure = err
+                if failure is None and deadline is not None and time.monotonic() > deadline:
+                    failure = EngineError(f"LAMMPS: time limit of {timeout:.0f} s reached at step {state.step}",
+                                          exit_status=None, log_tail=_log_tail(log_path))
+                if failure is not None or finished:
                     break
-            if rows:
-                bar.to(int(rows[-1].get("Step", 0)) - int(watcher.rows[0].get("Step", 0)))
-            if failure is None and deadline is not None and time.monotonic() > deadline:
-                failure = EngineError(f"LAMMPS: time limit of {timeout:.0f} s reached", exit_status=None,
-                                      log_tail=_log_tail(log_path))
-            if failure is not None or finished:
-                break
-            time.sleep(0.5)
-        if failure is not None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait(timeout=30)
-            raise failure
-        out = proc.stdout.read() if proc.stdout else b""
-        status = proc.wait()
-    finally:
-        bar.close()
-        if proc.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGKILL)
+                time.sleep(0.5)
+            if failure is not None:
+                raise failure
+            status = proc.wait()
+        finally:
+            bar.close()
+            if proc.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(proc.pid, signal.SIGTERM)
+                try:
+                    proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait()
     if status != 0:
         err_line = _error_line(log_path)
         if err_line is None:
-            text = out.decode(errors="replace")
-            err_line = next((ln.strip() for ln in text.splitlines() if "ERROR" in ln),
-                            f"exit status {status}: {text.strip().splitlines()[-1] if text.strip() else ''}")
-        raise EngineError(f"LAMMPS {err_line} [{deck.name}, np={np_}]", exit_status=status,
-                          log_tail=_log_tail(log_path))
+            text = (workdir / "stdout.txt").read_text(errors="replace")
+            err_line = next((ln.strip() for ln in text.splitlines() if "ERROR" in ln), "")
+        raise EngineError(f"LAMMPS {err_line or f'exited with status {status}'} [{deck.name}, np={np_}]",
+                          exit_status=status, log_tail=_log_tail(log_path))
     return status, command
 
 
@@ -792,7 +823,7 @@ def lammps_context(scene: Any, plan: Any = None) -> dict[str, Any]:
     Merge it over that context for ``engine: lammps`` scenes. Keys: ``pair_model``,
     ``wall_model`` and ``cap_model`` (full contact-model strings), ``contact`` (the derived
     spring coefficients, for the deck's comments), ``lmp_classes`` (atom type, diameter,
-    count per size class), ``overlap`` (create_atoms spacing [m]), phase lengths in steps.
+    count per size class), ``overlap`` (create_atoms spacing [m]), wall and insertion geometry.
     """
     from granflow.deck import fmt  # noqa: PLC0415
     from granflow.plan import make_plan  # noqa: PLC0415
@@ -838,14 +869,11 @@ def lammps_context(scene: Any, plan: Any = None) -> dict[str, Any]:
                         for i, (c, n) in enumerate(zip(parts.classes,
                                                        _class_counts(plan.n_particles, parts.number_fractions())))],
         "overlap": fmt(parts.d_max),
-        "settle_min_steps": plan.settle_chunk * plan.settle_min_chunks,
-        "settle_more_steps": plan.settle_chunk * max(plan.settle_max_chunks - plan.settle_min_chunks, 1),
     }
     r_max = parts.d_max / 2
     if isinstance(geo, Hopper):
         rs = geo.silo_diameter / 2
         ctx.update({
-            "discharge_steps": plan.discharge_chunk * plan.discharge_max_chunks,
             # flat floor = open cone from the orifice rim (z = 0) to beyond the silo wall, rising by
             # 1e-3 d_max (region cone needs lo < hi); its inner edge is the orifice rim
             "floor_outer_radius": fmt(rs + parts.d_max),
