@@ -359,6 +359,9 @@ def hopper_study(name: str, source: str, recs: list[RunRecord], ref: val.Beverlo
         st.figures.append(_fig_rate(pts, fit, c_ref, k_ref))
     if fit is not None:
         st.figures.append(_fig_w25(pts, fit))
+    series = _fig_massflow(recs)
+    if series is not None:
+        st.figures.append(series)
     if cone:
         _cone_part(st, cone, flat_pool, ref)
     return st
@@ -402,6 +405,9 @@ def _beverloo_fit(st: Study, pts: list, ref: val.BeverlooReference) -> val.Bever
         ["points", str(fit.n_points), ""],
     ], "Weighted fit with sigma(W^(2/5)) = 0.4 W^(-3/5) sigma_W; C's error includes the standard error of the "
        f"mean bulk density ({fit.c_err_fit:.2g} from the fit alone)."))
+    if fit.line.dof == 0:
+        st.notes.append("the Beverloo fit has 2 points: the line passes through both, so C's and k's errors "
+                        "come from the rates' standard errors alone; use 3 or more orifices")
     for q, v, e, r in (("C", fit.c, fit.c_err, ref.c), ("k", fit.k, fit.k_err, ref.k)):
         st.checks.append(Check(f"fitted {q} in the quoted range", f"{r.range[0]} to {r.range[1]}", _pm(v, e),
                                _status(r.range[0] <= v <= r.range[1]), r.source, r.confidence))
@@ -447,6 +453,43 @@ def _fig_w25(pts: list, fit: val.BeverlooFit) -> Figure:
     ax.grid(alpha=0.3)
     return Figure("W^(2/5) against D with the weighted fit",
                   "The intercept on the D axis is k d; the slope is (C rho_b sqrt g)^(2/5).", _png(fig))
+
+
+def _fig_massflow(recs: list[RunRecord]) -> Figure | None:
+    """Discharged mass against time per run (massflow.txt), the steady window drawn thick."""
+    from .flowrate import read_massflow
+
+    fig = _figure()
+    ax = fig.add_subplot(111)
+    drawn = 0
+    for i, r in enumerate(recs):
+        path = r.run_dir / "massflow.txt"
+        if not path.exists():
+            continue
+        try:
+            tab = read_massflow(path)
+        except GranflowError:
+            continue
+        if tab.mass is None:
+            continue
+        t, m = np.asarray(tab.time), np.asarray(tab.mass) * 1e3
+        ax.plot(t, m, "-", color=f"C{i % 10}", lw=1,
+                label=f"D = {r.results.get('orifice_diameter_m', float('nan')) * 1e3:.3g} mm, "
+                      f"{_geo(r).get('bottom', 'flat')}")
+        win = r.results.get("window_s")
+        if win:
+            sel = (t >= win[0]) & (t <= win[1])
+            ax.plot(t[sel], m[sel], "-", color=f"C{i % 10}", lw=4, alpha=0.5)
+        drawn += 1
+    if not drawn:
+        return None
+    ax.set_xlabel("time since the orifice opened [s]")
+    ax.set_ylabel("discharged mass [g]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return Figure("Discharged mass against time",
+                  "Cumulative mass through the outlet per run (massflow.txt); the thick part is the steady "
+                  "window the rate was fitted over.", _png(fig))
 
 
 def _cone_part(st: Study, cone: list[RunRecord], flat_pool: list[RunRecord], ref: val.BeverlooReference) -> None:

@@ -101,7 +101,7 @@ def test_html_is_self_contained_with_png_figures(tiny_report):
     html = html_path.read_text()
     srcs = re.findall(r'<img[^>]*\ssrc="([^"]+)"', html)
     n_fig = sum(len(s.figures) for s in rep.studies)
-    assert n_fig == 3 and len(srcs) == n_fig  # rate vs D; angle vs Fr; angle series
+    assert n_fig == 4 and len(srcs) == n_fig  # rate vs D, discharged mass; angle vs Fr, angle series
     for s in srcs:
         assert s.startswith("data:image/png;base64,")
         blob = base64.b64decode(s.split(",", 1)[1], validate=True)
@@ -154,7 +154,7 @@ def test_broken_image_is_caught_by_the_dom_check(chromium, tiny_report, tmp_path
     bad = tmp_path / "broken.html"
     bad.write_text(broken)
     dom = run_chromium(chromium, bad, tmp_path, "--dump-dom").stdout
-    assert 'data-images-decoded="2/3"' in dom
+    assert 'data-images-decoded="3/4"' in dom
     assert 'data-decoded="no"' in dom
 
 
@@ -260,7 +260,7 @@ def test_hopper_study_fits_c_and_k_and_flags_the_cone():
     assert status["fitted C in the quoted range"] == "pass" and status["fitted k in the quoted range"] == "pass"
     cone_check = next(c for c in st.checks if c.name.startswith("cone factor"))
     assert cone_check.status == "pass" and "1.3" in cone_check.value  # 1.3 lies in the F band 1.21-1.58
-    assert len(st.figures) == 2  # W vs D, W^(2/5) vs D
+    assert len(st.figures) == 2  # W vs D, W^(2/5) vs D (no massflow.txt for in-memory records)
 
 
 def test_tumbler_study_collapse_and_reference():
