@@ -8,8 +8,8 @@
 # - E softened from ~60 GPa (glass) to 10 MPa: the timestep grows as E^(-1/2).
 #   Estimated mean overlap at the bottom of the bed ~1 % of the radius
 #   (Hertz, ~1.5 kPa bed pressure), the usual rule of thumb; much softer grains
-#   make discharge depend on the fill height (Pongo et al. 2021), 5 MPa would
-#   give ~1.8 %.
+#   make discharge depend on the fill height (Pongo et al. 2021); 5 MPa would
+#   give ~1.9 %.
 # Validity limits (validation/beverloo.yaml) for the largest orifice D = 48 mm = 12 d:
 #   silo 172 mm > 2.5 D = 120 mm and > D + 30 d = 168 mm;
 #   fill 110 mm: h/d = 27.5 > 20 and h/D = 2.3 > 2 (h/Ds = 0.64, so the
@@ -18,15 +18,16 @@
 name: val-hopper
 engine: liggghts
 gravity: 1.0
-material:                    # soda-lime glass beads (E softened, see above)
+material:                    # glass beads: the contact set of the drum study (Sunday et al. 2020,
+                             # validation/drum_sunday2020.yaml, secondary), E softened as said above
   youngs_modulus: 1.0e+7     # Pa
   poisson_ratio: 0.24
   density: 2500.0            # kg/m^3
-  restitution: 0.9           # glass-glass
-  friction: 0.3              # sliding, glass-glass
-  rolling_friction: 0.05
+  restitution: 0.97          # particle-particle
+  friction: 0.16             # sliding, particle-particle
+  rolling_friction: 0.09
   rolling_model: cdt
-  wall: {restitution: 0.8, friction: 0.4}
+  wall: {restitution: 0.82, friction: 0.45}
 particles:
   diameter: 0.004            # m
 geometry:
