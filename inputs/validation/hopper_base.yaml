@@ -5,7 +5,7 @@
 # - 4 mm beads instead of ~1 mm: every length is set in particle diameters, so
 #   the particle count follows from the validity limits alone (~46 000 at any d),
 #   and a larger d gives a larger Rayleigh time, hence fewer steps per second.
-# - E softened from ~60 GPa (glass) to 10 MPa: the timestep grows as E^(-1/2).
+# - E softened from 70 GPa (glass) to 10 MPa: the timestep grows as E^(-1/2).
 #   Estimated mean overlap at the bottom of the bed ~1 % of the radius
 #   (Hertz, ~1.5 kPa bed pressure), the usual rule of thumb; much softer grains
 #   make discharge depend on the fill height (Pongo et al. 2021); 5 MPa would
