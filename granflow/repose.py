@@ -293,23 +293,30 @@ def fit_free_surface(pq: np.ndarray, r: np.ndarray, axial: np.ndarray, R: float,
 # --------------------------------------------------------------------------- per-frame extras
 
 
-def _s_shape(pq: np.ndarray, r: np.ndarray, fit: SurfaceFit, R: float, axial_len: float, d: float,
-             half_level: float, smooth_d: float) -> float | None:
-    """Max deviation of a cubic from a line through the surface over |s| <= 0.8 L, per chord length (2L)."""
-    L = fit.chord_half
-    half = 0.8 * L
-    nb = max(6, int(2 * half / (2 * d)))
-    edges = np.linspace(-half, half, nb + 1)
+_S_BINS = 12  # bins over |s| <= 0.8 L for the S-shape profile
+
+
+def _surface_residuals(pq: np.ndarray, r: np.ndarray, fit: SurfaceFit, R: float, axial_len: float, d: float,
+                       half_level: float, smooth_d: float) -> np.ndarray:
+    """Half-packing surface height minus the fitted line [m] in ``_S_BINS`` equal bins over |s| <= 0.8 L
+    (NaN where none is found); bins sit at fixed fractions of the chord so frames can be averaged."""
+    half = 0.8 * fit.chord_half
+    edges = np.linspace(-half, half, _S_BINS + 1)
     tangent = np.array([fit.normal[1], -fit.normal[0]])
     h = _half_packing_heights(pq @ tangent, pq @ fit.normal, r, edges, fit.offset, R, axial_len, d,
                               half_level, smooth_d)
-    cs = 0.5 * (edges[:-1] + edges[1:])
-    ok = np.isfinite(h)
+    return h - fit.offset
+
+
+def _s_shape(mean_resid: np.ndarray, chord_half: float) -> float | None:
+    """Max deviation between a cubic and a line fitted to the frame-averaged surface profile, per chord length."""
+    cs = np.linspace(-0.8, 0.8, 2 * _S_BINS + 1)[1::2] * chord_half
+    ok = np.isfinite(mean_resid)
     if ok.sum() < 6:
         return None
-    cub = np.polyval(np.polyfit(cs[ok], h[ok], 3), cs[ok])
-    lin = np.polyval(np.polyfit(cs[ok], h[ok], 1), cs[ok])
-    return float(np.max(np.abs(cub - lin)) / (2 * L))
+    cub = np.polyval(np.polyfit(cs[ok], mean_resid[ok], 3), cs[ok])
+    lin = np.polyval(np.polyfit(cs[ok], mean_resid[ok], 1), cs[ok])
+    return float(np.max(np.abs(cub - lin)) / (2 * chord_half))
 
 
 # --------------------------------------------------------------------------- driver
@@ -320,8 +327,9 @@ def _axial_range(axial: np.ndarray, r_med: float, end_margin_d: float) -> tuple[
     lo = float(axial.min()) - r_med
     hi = float(axial.max()) + r_med
     m = end_margin_d * 2 * r_med
-    if hi - lo <= 2 * m:
-        raise AnalysisError(f"drum is only {hi - lo:.3g} m long: nothing left after {end_margin_d} d at each end")
+    if hi - lo - 2 * m < 2 * r_med:
+        raise AnalysisError(f"the bed is only {hi - lo:.3g} m long: less than one diameter is left after "
+                            f"{end_margin_d} d at each end wall; give axial_range (or a smaller end_margin_d)")
     return lo + m, hi - m
 
 
@@ -350,8 +358,9 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
     Regime: centrifuging if no surface is found in most frames and either the particles'
     centroid sits within 0.05 R of the axis (a ring on the wall) or ``froude`` >= 1; else
     cataracting if the airborne fraction (particles > ``airborne_d`` d above the
-    surface line) exceeds ``cataract_airborne``; else cascading if the surface's S-shape
-    (max cubic-minus-line deviation per chord length) exceeds ``s_shape_threshold``;
+    surface line) exceeds ``cataract_airborne``; else cascading if the S-shape of the
+    frame-averaged surface profile (max cubic-minus-line deviation per chord length)
+    exceeds ``s_shape_threshold``;
     else rolling. Slumping (intermittent avalanches) is not detected.
     """
     if radius <= 0:
@@ -378,7 +387,9 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
     angles: list[float] = []
     steps: list[int] = []
     n_frames = skipped = 0
-    s_shapes: list[float] = []
+    resid_sum = np.zeros(_S_BINS)
+    resid_cnt = np.zeros(_S_BINS)
+    chord_halves: list[float] = []
     airborne: list[float] = []
     centroid: list[float] = []
     layer = _LayerSamples(layer_bin_d)
@@ -414,9 +425,11 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
         steps.append(int(fr.timestep))
         n_rel = pq @ fit.normal - fit.offset
         airborne.append(float(np.mean(n_rel > airborne_d * d)))
-        ss = _s_shape(pq, rk, fit, radius, a_hi - a_lo, d, half_level, smooth_d)
-        if ss is not None:
-            s_shapes.append(ss)
+        res_k = _surface_residuals(pq, rk, fit, radius, a_hi - a_lo, d, half_level, smooth_d)
+        good = np.isfinite(res_k)
+        resid_sum[good] += res_k[good]
+        resid_cnt[good] += 1
+        chord_halves.append(fit.chord_half)
         if fr.has(*vel_names):
             vpq = np.column_stack([fr.column(vel_names[iu])[keep], fr.column(vel_names[iv])[keep]]) @ M.T
             layer.add(pq, vpq, n_rel, fit, d, radius)
@@ -433,7 +446,9 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
         regime = "centrifuging" if ring else "unknown"
         raise AnalysisError(f"no free surface found in any of {n_frames} frames (regime looks {regime})")
     mean, se = correlated_mean(angles)
-    s_shape = float(np.median(s_shapes)) if s_shapes else None
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_resid = np.where(resid_cnt > 0, resid_sum / resid_cnt, np.nan)
+    s_shape = _s_shape(mean_resid, float(np.mean(chord_halves)))
     air = float(np.mean(airborne))
     if skipped > n_frames / 2 and ring:
         regime = "centrifuging"

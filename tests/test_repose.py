@@ -124,7 +124,7 @@ def test_axial_range_leaves_out_end_walls():
     b = run(scene, frames).angle_deg  # default: particles' extent less 2 d at each end
     assert a != run(scene, frames, axial_range=(lo + scene.d, hi)).angle_deg
     assert a == pytest.approx(b, abs=1e-9)
-    with pytest.raises(AnalysisError, match="nothing left"):
+    with pytest.raises(AnalysisError, match="less than one diameter is left"):
         run(DrumScene(length=0.006), frames_of(DrumScene(length=0.006), 1, seed=1))
 
 
