@@ -26,6 +26,7 @@ particles with at least ``min_neighbours`` neighbours within
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
@@ -323,13 +324,21 @@ def _s_shape(mean_resid: np.ndarray, chord_half: float) -> float | None:
 
 
 def _axial_range(axial: np.ndarray, r_med: float, end_margin_d: float) -> tuple[float, float]:
-    """Particles' axial extent (centres +- r) less ``end_margin_d`` diameters at each end [m]."""
+    """Particles' axial extent (centres +- r) less ``end_margin_d`` diameters at each end [m].
+
+    If that leaves less than 2 d, the margins shrink (with a warning) so that 2 d remain;
+    a bed shorter than 2 d is an AnalysisError."""
     lo = float(axial.min()) - r_med
     hi = float(axial.max()) + r_med
-    m = end_margin_d * 2 * r_med
-    if hi - lo - 2 * m < 2 * r_med:
-        raise AnalysisError(f"the bed is only {hi - lo:.3g} m long: less than one diameter is left after "
-                            f"{end_margin_d} d at each end wall; give axial_range (or a smaller end_margin_d)")
+    d = 2 * r_med
+    m = end_margin_d * d
+    if hi - lo < 2 * d:
+        raise AnalysisError(f"the bed is only {hi - lo:.3g} m long (< 2 particle diameters): give axial_range")
+    if hi - lo - 2 * m < 2 * d:
+        m_new = 0.5 * (hi - lo - 2 * d)
+        warnings.warn(f"drum only {hi - lo:.3g} m long: end-wall margins cut from {end_margin_d:g} d to "
+                      f"{m_new / d:.2f} d so that 2 d of the bed remain", stacklevel=3)
+        m = m_new
     return lo + m, hi - m
 
 

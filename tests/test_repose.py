@@ -124,8 +124,14 @@ def test_axial_range_leaves_out_end_walls():
     b = run(scene, frames).angle_deg  # default: particles' extent less 2 d at each end
     assert a != run(scene, frames, axial_range=(lo + scene.d, hi)).angle_deg
     assert a == pytest.approx(b, abs=1e-9)
-    with pytest.raises(AnalysisError, match="less than one diameter is left"):
-        run(DrumScene(length=0.006), frames_of(DrumScene(length=0.006), 1, seed=1))
+    short = DrumScene(length=0.008)  # 4 d: 2 d margins would leave nothing
+    with pytest.warns(UserWarning, match="end-wall margins cut"):
+        res = run(short, frames_of(short, 3, seed=1))
+    assert res.angle_deg == pytest.approx(30, abs=1.5)
+    flat = frames_of(short, 1, seed=1)[0]
+    flat.data[:, flat.columns.index("y")] = 0.004  # a one-particle-thick slice: extent 1 d
+    with pytest.raises(AnalysisError, match="< 2 particle diameters"):
+        run(short, [flat])
 
 
 def test_correlated_mean_batch_means():
