@@ -352,8 +352,7 @@ def discharge_from_frames(frames: Iterable[Frame], outlet_z: float, density: flo
 def flowrate_from_dumps(paths, outlet_z: float, density: float | None = None, timestep: float | None = None,
                         progress: bool = False, **kw) -> FlowRateResult:
     """Steady discharge rate from dump file(s) (path, glob or list); keywords as :func:`discharge_rate`."""
-    want = None
-    series = DumpSeries(paths, columns=want, progress=progress)
+    series = DumpSeries(paths, progress=progress)
     tab = discharge_from_frames(series, outlet_z, density=density, timestep=timestep)
     return discharge_rate(tab.time, tab.mass, tab.count, source=repr(series), **kw)
 
