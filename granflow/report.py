@@ -83,8 +83,7 @@ def read_run(run_dir: Path, study: str, overrides: dict[str, Any] | None = None)
         raise RunDirError(f"{run_dir}: no such run directory")
     problems = rundir.verify(run_dir)
     if problems:
-        raise RunDirError(f"{problems[0]}: not a complete run, so it cannot be reported"
-                          + (f" (+{len(problems) - 1} more problems)" if len(problems) > 1 else ""))
+        raise RunDirError("; ".join(problems) + ": not a complete, intact run, so it cannot be reported")
     manifest = rundir.read_manifest(run_dir) or {}
     try:
         results = json.loads((run_dir / rundir.RESULTS).read_text())

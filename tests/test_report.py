@@ -171,14 +171,14 @@ def test_incomplete_or_altered_runs_are_refused(tiny_runs, tmp_path):
     half = tmp_path / "half"
     shutil.copytree(src, half)
     (half / "manifest.json").unlink()
-    with pytest.raises(RunDirError, match="incomplete .no manifest.json.: not a complete run"):
+    with pytest.raises(RunDirError, match="incomplete .no manifest.json.: not a complete, intact run"):
         report.collect([half])
     altered = tmp_path / "altered"
     shutil.copytree(src, altered)
     res = json.loads((altered / "results.json").read_text())
     res["mass_rate_kg_s"] *= 2
     (altered / "results.json").write_text(json.dumps(res))
-    with pytest.raises(RunDirError, match="results.json was altered"):
+    with pytest.raises(RunDirError, match="results.json was altered after the run .checksum mismatch."):
         report.collect([altered])
     assert issubclass(report.ReportError, GranflowError)
 
