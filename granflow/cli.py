@@ -144,7 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("runs", nargs="+", help="run directories")
     sp.set_defaults(func=cmd_verify)
 
-    for mod in ("cli_analysis", "sweep"):
+    for mod in ("cli_analysis", "sweep", "report"):
         try:
             m = __import__(f"granflow.{mod}", fromlist=["register"])
         except ImportError:

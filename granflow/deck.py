@@ -59,8 +59,12 @@ def _prime_run(start: int, count: int) -> list[int]:
     return out
 
 
-def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, str] | None = None) -> dict[str, Any]:
-    """Template variables; every number is from the scene or its plan."""
+def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, str] | None = None,
+                 resume: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Template variables; every number is from the scene or its plan.
+
+    ``resume``: {file, step, phase, s0, chunks_left} to continue from a checkpoint.
+    """
     plan = plan or make_plan(scene)
     mat, parts, geo = scene.material, scene.particles, scene.geometry
     frictionless_caps = not isinstance(geo, Hopper) and geo.end_walls == "frictionless"
@@ -120,6 +124,10 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
         "dump_every": plan.dump_every,
         "dump_columns": list(scene.run.dump.columns),
         "meshes": dict(mesh_files or {}),
+        "restart_enabled": plan.checkpoint_every > 0,
+        "discharge_ckpt_every": plan.checkpoint_every,
+        "rotate_ckpt_every": plan.checkpoint_every,
+        "resume": resume,
     }
     if isinstance(geo, Hopper):
         ctx.update({

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import platform
 import socket
@@ -18,6 +19,7 @@ from . import __version__, geometry, paths, results, rundir
 from .deck import deck_context, render_deck
 from .errors import GranflowError
 from .earlystop import EarlyStop
+from .resume import find_checkpoint, prepare
 from .plan import Plan, make_plan
 from .stability import StabilityWatch
 from .scene import Scene
@@ -68,8 +70,9 @@ def render(scene: Scene, dest: Path) -> Rendered:
     ctx = deck_context(scene, plan, {k: f"meshes/{p.name}" for k, p in meshes.items()})
     deck = dest / DECK_NAME[scene.engine]
     deck.write_text(render_deck(scene, ctx))
-    if not isinstance(scene.geometry, type(None)) and scene.geometry.kind == "tumbler":
+    if scene.geometry.kind == "tumbler":
         (dest / "dump").mkdir(exist_ok=True)
+    (dest / "restart").mkdir(exist_ok=True)
     return Rendered(dest, deck, plan, meshes)
 
 
@@ -105,11 +108,39 @@ def check_existing(scene: Scene, run_dir: Path) -> None:
 
 
 def _mark_failed(run_dir: Path, e: BaseException, started: float) -> None:
-    """Record why a run failed; no manifest is written, so it never counts as complete."""
-    rundir.atomic_write_json(run_dir / rundir.FAILED, {
-        "status": "failed", "error": str(e) or type(e).__name__, "type": type(e).__name__,
-        "exit_status": getattr(e, "exit_status", None), "log_tail": getattr(e, "log_tail", ""),
-        "started": started, "ended": time.time()})
+    """Record why a run failed; no manifest is written, so it never counts as complete.
+
+    On a full disk the record itself may not fit: the missing manifest still says 'not done'.
+    """
+    try:
+        rundir.atomic_write_json(run_dir / rundir.FAILED, {
+            "status": "failed", "error": str(e) or type(e).__name__, "type": type(e).__name__,
+            "exit_status": getattr(e, "exit_status", None), "log_tail": getattr(e, "log_tail", ""),
+            "started": started, "ended": time.time()})
+    except OSError:
+        pass
+
+
+def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]:
+    """Render a fresh run, or a resume deck when an interrupted run left a usable checkpoint."""
+    deck = run_dir / DECK_NAME[scene.engine]
+    ck = find_checkpoint(run_dir, LOG_NAME[scene.engine]) if deck.exists() else None
+    if ck is not None:
+        plan = make_plan(scene)
+        meshes = {p.stem: p for p in (run_dir / "meshes").glob("*.stl")}
+        names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
+        same = render_deck(scene, deck_context(scene, plan, names)) == deck.read_text()
+        if same and all((run_dir / n).exists() for n in names.values()):
+            ctx = prepare(scene, plan, run_dir, ck, LOG_NAME[scene.engine])
+            resume_deck = run_dir / f"in.resume{ck.parts + 1:03d}.{scene.engine}"
+            resume_deck.write_text(render_deck(scene, deck_context(scene, plan, names, resume=ctx)))
+            previous = json.loads((run_dir / "resumed.json").read_text()) if (run_dir / "resumed.json").exists() else []
+            previous.append({k: ctx[k] for k in ("file", "step", "phase")} | {"deck": resume_deck.name})
+            rundir.atomic_write_json(run_dir / "resumed.json", previous)
+            return Rendered(run_dir, resume_deck, plan, meshes), previous
+    rundir.clear_incomplete(run_dir)
+    r = render(scene, run_dir)
+    return r, []
 
 
 def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = True,
@@ -118,26 +149,29 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
     run_dir = run_dir_for(scene, out_root)
     with rundir.locked(run_dir):
         check_existing(scene, run_dir)
-        manifest = rundir.read_manifest(run_dir) if rundir.is_complete(run_dir) else None
+        manifest = rundir.read_manifest(run_dir)  # a corrupt manifest is an error, not a redo
         if manifest is not None:
             problems = rundir.verify(run_dir)
             if problems:
                 raise GranflowError(problems[0] + "; move the run directory away to redo it")
             return RunResult(run_dir, rundir.read_results(run_dir), True, manifest)
-        rundir.clear_incomplete(run_dir)
-        rendered = render(scene, run_dir)
+        rendered, resumed = _fresh_or_resume(scene, run_dir)
         engine = _engine(scene)
         started = time.time()
         stopper = EarlyStop(scene, rendered.plan, run_dir)
         stability = StabilityWatch(scene, rendered.plan)
 
         def watch(state) -> None:
+            if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
+                raise rundir.disk_full_error(run_dir)
             stability(state)
             stopper(state)
         try:
             er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
                                  total_steps=_max_steps(rendered.plan, scene), progress=progress,
                                  timeout=timeout, watch=watch)
+            if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
+                raise rundir.disk_full_error(run_dir)  # the engine may have lost writes silently
             for w in er.warnings:
                 if not any(x in w for x in EXPECTED_WARNINGS):
                     warnings.warn(f"{scene.engine}: {w}", EngineWarning, stacklevel=2)
@@ -145,6 +179,12 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             t_an = time.monotonic()
             res = results.analyse(scene, rendered.plan, run_dir)
             analysis_s = time.monotonic() - t_an
+        except OSError as e:
+            if e.errno != errno.ENOSPC:
+                raise
+            err = rundir.disk_full_error(run_dir)
+            _mark_failed(run_dir, err, started)
+            raise err from None
         except (GranflowError, KeyboardInterrupt) as e:
             _mark_failed(run_dir, e, started)
             raise
@@ -165,14 +205,15 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "steps": er.steps,
             "engine_warnings": er.warnings,
             "early_stop": stopper.stopped,
+            "resumed_from": resumed,
             "started": started,
             "ended": time.time(),
             "granflow_version": __version__,
             "python": sys.version.split()[0],
             "host": socket.gethostname(),
             "platform": platform.platform(),
-            "deck_sha256": rundir.sha256_file(rendered.deck),
-            "checksums": rundir.checksums(run_dir, [rendered.deck.name, rundir.RESULTS, "scene.yaml",
+            "deck_sha256": rundir.sha256_file(run_dir / DECK_NAME[scene.engine]),
+            "checksums": rundir.checksums(run_dir, [DECK_NAME[scene.engine], rundir.RESULTS, "scene.yaml",
                                                     rundir.SCENE_JSON] + outputs),
             "results": res,
         }

@@ -55,6 +55,7 @@ class Plan:
     rotate_steps: int = 0
     rotate_chunk: int = 0
     rotate_max_chunks: int = 0
+    checkpoint_every: int = 0  # measuring-loop passes between restart files (0: none)
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
@@ -108,7 +109,7 @@ def make_plan(scene: Scene) -> Plan:
         box = (-rs - margin, rs + margin, -rs - margin, rs + margin, outlet - 2 * d_max, top + margin)
         v_exp = math.sqrt(2 * g * max(zhi, d_max))  # free fall through the insertion height
         chunk = steps(run.discharge.record_interval * 10, dt)
-        return Plan(**common, skin=_skin(v_exp, dt, d_max), box=box, periodic_axis=None,
+        return Plan(**common, checkpoint_every=_every(run.restart_interval, chunk * dt), skin=_skin(v_exp, dt, d_max), box=box, periodic_axis=None,
                     insert_zlo=zlo, insert_zhi=zhi, insert_radius=r_ins, silo_top=top, outlet_z=outlet,
                     discharge_chunk=chunk,
                     discharge_max_chunks=max(1, int(math.ceil(steps(run.discharge.duration, dt) / chunk))),
@@ -131,9 +132,16 @@ def make_plan(scene: Scene) -> Plan:
     rot_chunks = max(1, int(math.ceil(steps(run.rotate.duration, dt) / rot_chunk)))
     v_exp = max(omega * r, math.sqrt(g * d_max)) * 3  # wall speed, avalanches a few times faster
     return Plan(**common, skin=_skin(v_exp, dt, d_max), box=box, periodic_axis=periodic,
-                omega=omega, period=2 * math.pi / omega, froude=fr,
+                checkpoint_every=_every(run.restart_interval, rot_chunk * dt), omega=omega, period=2 * math.pi / omega, froude=fr,
                 spinup_steps=steps(run.rotate.spinup, dt) if run.rotate.spinup > 0 else 0,
                 rotate_steps=rot_chunk * rot_chunks, rotate_chunk=rot_chunk, rotate_max_chunks=rot_chunks)
+
+
+def _every(interval: float | None, chunk_time: float) -> int:
+    """Loop passes between checkpoints for a restart interval [s] (0: no checkpoints)."""
+    if interval is None:
+        return 0
+    return max(1, int(round(interval / chunk_time)))
 
 
 def _fill_count(scene: Scene, v_particle: float) -> int:

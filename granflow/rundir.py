@@ -31,11 +31,15 @@ def run_dir_name(kind: str, scene_id: str) -> str:
 def atomic_write_text(path: Path, text: str) -> None:
     """Write via a temporary file, fsync, rename: readers see the old file or the new one."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
     try:
         dfd = os.open(path.parent, os.O_RDONLY)
         try:
@@ -106,6 +110,12 @@ def verify(run_dir: Path) -> list[str]:
     problems = []
     if m.get("status") != "complete":
         problems.append(f"{run_dir}: manifest status is {m.get('status')!r}")
+    try:
+        recorded = json.loads((run_dir / RESULTS).read_text())
+    except (OSError, json.JSONDecodeError):
+        recorded = None
+    if recorded is not None and m.get("results") != recorded:
+        problems.append(f"{run_dir}: manifest results differ from {RESULTS} (edited by hand?)")
     for name, digest in (m.get("checksums") or {}).items():
         p = run_dir / name
         if not p.exists():
@@ -138,6 +148,19 @@ def locked(run_dir: Path) -> Iterator[None]:
         yield
     finally:
         os.close(fd)
+
+
+#: Below this much free space a run is stopped: engines do not all check their writes.
+MIN_FREE_BYTES = 256 * 1024
+
+
+def free_bytes(path: Path) -> int:
+    return shutil.disk_usage(path).free
+
+
+def disk_full_error(run_dir: Path) -> "RunDirError":
+    return RunDirError(f"out of disk space in {run_dir} ({free_bytes(run_dir) // 1024} KiB free): "
+                       "free some space and run again (finished runs are kept)")
 
 
 def clear_incomplete(run_dir: Path) -> None:

@@ -257,6 +257,9 @@ class RunControl(_Strict):
     rotate: RotatePhase = RotatePhase()
     dump: DumpSpec = DumpSpec()
     thermo_interval: Positive = 0.01  # s between log lines
+    #: Simulated time between engine restart files in the measuring phase (null: none);
+    #: an interrupted run resumes from the last one.
+    restart_interval: Positive | None = 0.25
 
     @model_validator(mode="after")
     def _dt(self) -> "RunControl":

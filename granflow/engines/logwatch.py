@@ -20,6 +20,8 @@ class LogState:
     fail: list[str] = field(default_factory=list)
     done: bool = False
     version: str = ""
+    restarts: list[tuple[str, int, list[str]]] = field(default_factory=list)  # (label, step, extra)
+    marks: dict[str, str] = field(default_factory=dict)
 
 
 class LogFollower:
@@ -65,6 +67,16 @@ class LogFollower:
             return
         if line.startswith("GRANFLOW-FAIL"):
             s.fail.append(line[len("GRANFLOW-FAIL"):].strip())
+            return
+        if line.startswith("GRANFLOW RESTART "):
+            parts = line.split()
+            if len(parts) >= 4 and parts[3].isdigit():
+                s.restarts.append((parts[2], int(parts[3]), parts[4:]))
+            return
+        if line.startswith("GRANFLOW MARK "):
+            parts = line.split()
+            if len(parts) >= 4:
+                s.marks.setdefault(parts[2], parts[3])
             return
         if line.startswith("GRANFLOW DONE"):
             s.done = True

@@ -1,0 +1,123 @@
+"""Resume an interrupted run from its last engine checkpoint instead of running it again.
+
+The deck announces each restart file it finishes (``GRANFLOW RESTART <label> <step>``)
+and the steps where phases begin (``GRANFLOW MARK <name> <step>``). To resume, the old
+log is kept as ``log.partNNN.*``, outputs written after the checkpoint are cut off, and
+a resume deck continues the measuring loop from the restart file, appending to the
+same outputs, so that the analysis sees one run.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from .engines.logwatch import LogFollower
+from .plan import Plan
+from .scene import Hopper, Scene
+
+PART = re.compile(r"^log\.part(\d{3})\.")
+
+
+@dataclass
+class Checkpoint:
+    label: str  # settled | discharge | measure
+    step: int
+    file: str  # relative to the run directory
+    marks: dict[str, str]
+    parts: int  # earlier logs kept
+    extra: list[str]  # values printed with the checkpoint (hopper: discharged count)
+
+
+def _logs(run_dir: Path, log_name: str) -> list[Path]:
+    """Logs of earlier attempts in order, then the current one."""
+    stem, ext = log_name.split(".", 1)
+    parts = sorted(run_dir.glob(f"{stem}.part*.{ext}"))
+    cur = run_dir / log_name
+    return parts + ([cur] if cur.exists() else [])
+
+
+def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
+    """The newest announced checkpoint whose restart file exists, or None."""
+    marks: dict[str, str] = {}
+    found: list[tuple[str, int, list[str]]] = []
+    logs = _logs(run_dir, log_name)
+    for log in logs:
+        f = LogFollower(log)
+        st = f.poll()
+        for k, v in st.marks.items():
+            marks.setdefault(k, v)
+        found += st.restarts
+    for label, step, extra in reversed(found):
+        rel = "restart/settled.bin" if label == "settled" else f"restart/{label}.{step}.bin"
+        if (run_dir / rel).exists():
+            n_parts = sum(1 for p in logs if PART.match(p.name))
+            return Checkpoint(label, step, rel, marks, n_parts, extra)
+    return None
+
+
+def prepare(scene: Scene, plan: Plan, run_dir: Path, ck: Checkpoint, log_name: str) -> dict:
+    """Keep the old log, cut outputs back to the checkpoint; returns the deck's ``resume`` context."""
+    stem, ext = log_name.split(".", 1)
+    cur = run_dir / log_name
+    if cur.exists():
+        cur.rename(run_dir / f"{stem}.part{ck.parts + 1:03d}.{ext}")
+    (run_dir / "failed.json").unlink(missing_ok=True)
+    ctx = {"file": ck.file, "step": ck.step, "label": ck.label}
+    if isinstance(scene.geometry, Hopper):
+        if ck.label == "discharge":
+            s0 = int(ck.marks["discharge_start"])
+            _cut_massflow(run_dir / "massflow.txt", (ck.step - s0) * plan.dt)
+            count0 = int(float(ck.extra[0]))
+            done = (ck.step - s0) // plan.discharge_chunk
+            ctx.update(phase="discharge", s0=s0, count0=count0,
+                       chunks_left=max(1, plan.discharge_max_chunks - done))
+        else:
+            (run_dir / "massflow.txt").unlink(missing_ok=True)
+            ctx.update(phase="settled")
+    else:
+        if ck.label == "measure":
+            m0 = int(ck.marks["measure_start"])
+            _cut_frames(run_dir / "dump", ck.step)
+            done = (ck.step - m0) // plan.rotate_chunk
+            ctx.update(phase="measure", chunks_left=max(1, plan.rotate_max_chunks - done))
+        else:
+            _cut_frames(run_dir / "dump", -1)
+            ctx.update(phase="settled")
+    return ctx
+
+
+def _cut_massflow(path: Path, t_max: float) -> int:
+    """Drop table rows after the checkpoint time (they will be written again).
+
+    Returns the discharged count at the checkpoint (the last row kept).
+    """
+    if not path.exists():
+        return 0
+    keep = []
+    count = 0
+    for line in path.read_text().splitlines():
+        tok = line.split()
+        if line.startswith("#") or not tok:
+            keep.append(line)
+            continue
+        try:
+            if float(tok[0]) <= t_max * (1 + 1e-12) and len(tok) == 3:
+                keep.append(line)
+                count = int(float(tok[2]))
+        except ValueError:
+            pass  # a line cut short by the kill
+    path.write_text("\n".join(keep) + "\n")
+    return count
+
+
+def _cut_frames(dump_dir: Path, step: int) -> None:
+    """Remove frames written at or after ``step`` (all of them for step < 0)."""
+    for p in dump_dir.glob("frame.*.dump"):
+        try:
+            ts = int(p.name.split(".")[1])
+        except (IndexError, ValueError):
+            continue
+        if step < 0 or ts >= step:
+            p.unlink()

@@ -1,0 +1,169 @@
+"""Fault injection on tiny real LIGGGHTS runs: finished results survive, nothing incomplete looks complete."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from granflow import rundir
+from granflow.errors import RunDirError
+from granflow.flowrate import read_massflow
+from granflow.pipeline import run_dir_for, run_scene
+from granflow.scene import load_scene, load_yaml, scene_from_dict
+
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+def start_run(scene_file: Path, out: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "granflow", "run", str(scene_file), "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_line(run_dir: Path, prefix: str, proc: subprocess.Popen, timeout: float = 120) -> None:
+    """Wait until the engine log has a line starting with ``prefix``."""
+    t0 = time.monotonic()
+    log = run_dir / "log.liggghts"
+    while time.monotonic() - t0 < timeout:
+        if log.exists() and any(ln.startswith(prefix) for ln in log.read_text(errors="replace").splitlines()):
+            return
+        assert proc.poll() is None, f"run ended before '{prefix}': {proc.communicate()}"
+        time.sleep(0.05)
+    raise AssertionError(f"no '{prefix}' within {timeout} s")
+
+
+def kill_engine(proc: subprocess.Popen) -> None:
+    """SIGKILL the engine process (a child of 'granflow run'), as a node failure would."""
+    kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
+    assert kids, "no engine process found"
+    for pid in kids:
+        os.kill(int(pid), signal.SIGKILL)
+
+
+def table(path: Path) -> np.ndarray:
+    t = read_massflow(path)
+    return np.column_stack([t.time, t.mass, t.count])
+
+
+def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_path, tiny_runs):
+    ref = tiny_runs["hopper"]
+    scene_file = SCENES / "tiny_hopper.yaml"
+    out = tmp_path / "runs"
+    d = run_dir_for(load_scene(scene_file), out)
+    proc = start_run(scene_file, out)
+    wait_for_line(d, "GRANFLOW RESTART discharge", proc)
+    kill_engine(proc)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1 and "killed by signal SIGKILL" in err
+    assert not rundir.is_complete(d)
+    assert json.loads((d / "failed.json").read_text())["exit_status"] == -9
+    r = run_scene(load_scene(scene_file), out, progress=False)
+    assert not r.reused and r.manifest["resumed_from"][0]["phase"] == "discharge"
+    assert (d / "log.part001.liggghts").exists()  # the interrupted attempt's log is kept
+    # The hopper restart restores the full state: the joined table equals the uninterrupted one.
+    np.testing.assert_allclose(table(d / "massflow.txt"), table(ref.run_dir / "massflow.txt"), rtol=1e-12)
+    w, e = r.results["mass_rate_kg_s"], r.results["mass_rate_stderr_kg_s"]
+    assert abs(w - ref.results["mass_rate_kg_s"]) <= e
+    assert rundir.verify(d) == []
+
+
+def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path):
+    data = load_yaml(SCENES / "tiny_tumbler.yaml")
+    data["run"]["rotate"] = {"spinup": 0.1, "duration": 0.75}
+    data["run"]["restart_interval"] = 0.25
+    f = tmp_path / "tumbler.yaml"
+    f.write_text(yaml.safe_dump(data))
+    ref = run_scene(scene_from_dict(data), tmp_path / "ref", progress=False)
+    out = tmp_path / "runs"
+    d = run_dir_for(scene_from_dict(data), out)
+    proc = start_run(f, out)
+    wait_for_line(d, "GRANFLOW RESTART measure", proc)
+    kill_engine(proc)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 1 and not rundir.is_complete(d)
+    r = run_scene(scene_from_dict(data), out, progress=False)
+    step = r.manifest["resumed_from"][0]["step"]
+    assert r.manifest["resumed_from"][0]["phase"] == "measure"
+    # frames before the checkpoint are the uninterrupted run's own; the joined run has as many frames
+    before = sorted(p.name for p in (ref.run_dir / "dump").glob("frame.*.dump") if int(p.name.split(".")[1]) < step)
+    assert before and all((d / "dump" / n).read_bytes() == (ref.run_dir / "dump" / n).read_bytes() for n in before)
+    assert r.results["frames"] == ref.results["frames"]
+    # The drum's wall mesh restarts its rotation from the file, so after the checkpoint the
+    # trajectories differ; the angle must agree within the combined statistical error.
+    diff = abs(r.results["angle_deg"] - ref.results["angle_deg"])
+    assert diff <= 3 * np.hypot(r.results["angle_stderr_deg"], ref.results["angle_stderr_deg"])
+
+
+def test_sigint_of_granflow_run_marks_failed_then_rerun_completes(tmp_path):
+    scene_file = SCENES / "tiny_hopper.yaml"
+    out = tmp_path / "runs"
+    d = run_dir_for(load_scene(scene_file), out)
+    proc = start_run(scene_file, out)
+    wait_for_line(d, "GRANFLOW PHASE settle", proc)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    assert not (d / "manifest.json").exists()
+    assert json.loads((d / "failed.json").read_text())["type"] == "KeyboardInterrupt"
+    time.sleep(0.5)
+    assert subprocess.run(["pgrep", "-f", f"liggghts.*{d.name}"], capture_output=True).returncode != 0
+    r = run_scene(load_scene(scene_file), out, progress=False)
+    assert rundir.is_complete(d) and not (d / "failed.json").exists() and r.results["mass_rate_kg_s"] > 0
+
+
+def test_two_concurrent_runs_of_one_scene(tmp_path):
+    scene_file = SCENES / "tiny_tumbler.yaml"
+    out = tmp_path / "runs"
+    a, b = start_run(scene_file, out), start_run(scene_file, out)
+    ra, rb = a.communicate(timeout=300), b.communicate(timeout=300)
+    codes = sorted([a.returncode, b.returncode])
+    assert codes == [0, 1], (ra, rb)
+    loser = ra if a.returncode == 1 else rb
+    assert "another granflow process" in loser[1]
+    d = run_dir_for(load_scene(scene_file), out)
+    assert rundir.verify(d) == []
+
+
+def _mount_tmpfs(path: Path, size: str) -> None:
+    path.mkdir()
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        pytest.skip(f"cannot mount a size-limited tmpfs here to simulate a full disk: {p.stderr.strip()}")
+
+
+def test_full_disk_is_named_and_nothing_looks_complete(tmp_path):
+    mnt = tmp_path / "small"
+    _mount_tmpfs(mnt, "400k")
+    try:
+        p = subprocess.run([sys.executable, "-m", "granflow", "run", str(SCENES / "tiny_hopper.yaml"),
+                            "--out", str(mnt / "runs"), "--quiet"], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 1 and "out of disk space" in p.stderr and "Traceback" not in p.stderr
+        d = next((mnt / "runs").iterdir())
+        assert not (d / "manifest.json").exists() and not rundir.is_complete(d)
+        assert not list(d.glob(".*.tmp*"))  # no half-written temporary files left
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)])
+
+
+def test_edited_manifest_is_detected_and_never_silently_redone(tmp_path, tiny_runs):
+    d = tmp_path / tiny_runs["hopper"].run_dir.name
+    shutil.copytree(tiny_runs["hopper"].run_dir, d)
+    m = json.loads((d / "manifest.json").read_text())
+    m["results"]["mass_rate_kg_s"] *= 2
+    (d / "manifest.json").write_text(json.dumps(m))
+    assert any("manifest results differ" in p for p in rundir.verify(d))
+    (d / "manifest.json").write_text("{ not json")
+    assert any("manifest is unreadable" in p for p in rundir.verify(d))
+    with pytest.raises(RunDirError, match="manifest is unreadable"):
+        run_scene(load_scene(SCENES / "tiny_hopper.yaml"), tmp_path, progress=False)
+    assert (d / "massflow.txt").exists()  # nothing was cleared
