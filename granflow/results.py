@@ -55,12 +55,22 @@ def _hopper(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
 
 def _tumbler(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
     from . import repose
+    from .errors import AnalysisError
 
     geo = scene.geometry
-    res = repose.repose_from_dumps(sorted((run_dir / "dump").glob("frame.*.dump"),
+    try:
+        res = repose.repose_from_dumps(sorted((run_dir / "dump").glob("frame.*.dump"),
                                           key=lambda p: int(p.name.split(".")[1])),
-                                   axis="y", center=(0.0, 0.0), radius=geo.radius,
-                                   omega=plan.omega, froude=plan.froude)
+                                       axis="y", center=(0.0, 0.0), radius=geo.radius,
+                                       omega=plan.omega, froude=plan.froude)
+    except AnalysisError as e:
+        if "centrifuging" not in str(e):
+            raise
+        # No free surface in any frame: the bed turns with the drum. That is a result, not a failure.
+        return {"kind": "tumbler", "angle_deg": None, "angle_stderr_deg": None, "frames": None,
+                "per_frame_deg": [], "flowing_layer_m": None, "flowing_layer_d": None,
+                "regime": "centrifuging", "note": str(e), "froude": plan.froude, "omega_rad_s": plan.omega,
+                "gravity_m_s2": plan.g, "n_particles": plan.n_particles}
     out = res.to_dict()
     out.update({"kind": "tumbler", "froude": plan.froude, "omega_rad_s": plan.omega,
                 "gravity_m_s2": plan.g, "n_particles": plan.n_particles})

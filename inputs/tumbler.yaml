@@ -15,7 +15,7 @@ particles:
 geometry:
   kind: tumbler
   radius: 0.03               # m
-  length: 0.01               # m
+  length: 0.012              # m (6 d: leaves 2 d between the end-wall margins)
   end_walls: rough
   fill_fraction: 0.5
   froude: 0.01               # omega^2 R / g

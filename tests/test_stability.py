@@ -51,3 +51,11 @@ def test_kinetic_energy_bound_is_physical():
     # 3 x (fall through the drum diameter + twice the wall speed)
     r = s.geometry.radius
     assert kinetic_energy_bound(s, p) == pytest.approx(3 * m * (p.g * 2 * r + 0.5 * (2 * p.omega * r) ** 2))
+
+
+def test_centrifuging_drum_reports_its_regime_instead_of_an_angle(tmp_path):
+    d = load_yaml(SCENES / "tiny_tumbler.yaml")
+    d["geometry"]["froude"] = 3.0  # well past centrifuging (Fr >= 1)
+    r = run_scene(scene_from_dict(d), tmp_path, progress=False)
+    assert r.results["regime"] == "centrifuging" and r.results["angle_deg"] is None
+    assert rundir.is_complete(r.run_dir)
