@@ -10,7 +10,7 @@ NP    ?= 1
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
-.PHONY: setup demo test hopper tumbler report crosscheck bench stability clean help
+.PHONY: setup demo test hopper tumbler report crosscheck bench bench-reader stability clean help
 
 help:   ## list the targets
 	@grep -E '^[a-z]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
@@ -35,6 +35,10 @@ demo: setup ## run the small default hopper and tumbler scenes and print their h
 
 test: setup ## run the test suite (real engines on tiny scenes)
 	$(VENV)/bin/pytest -q
+
+bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
+	@$(PY) -m pip install -q MDAnalysis
+	$(PY) benchmarks/bench_dump_reader.py --size-mb 200
 
 clean: ## remove run directories and the mesh cache (keeps .venv)
 	rm -rf $(RUNS) meshes/cache
