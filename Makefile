@@ -26,7 +26,7 @@ $(VENV)/.installed: pyproject.toml
 	@echo "== creating $(VENV) and installing granflow"
 	@test -x $(PY) || python3 -m venv $(VENV)
 	@$(PY) -m pip install -q --upgrade pip >/dev/null
-	@$(PY) -m pip install -q -e '.[lammps,test]'
+	@$(PY) -m pip install -q -e '.[lammps,test]' > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@
 
 demo: setup ## run the small default hopper and tumbler scenes and print their headline numbers
