@@ -192,7 +192,7 @@ def tiny_lammps_runs(lammps_available, tmp_path_factory):
 def test_tiny_hopper_discharges_and_records_massflow(tiny_lammps_runs):
     scene, run_dir, er, samples = tiny_lammps_runs["hopper"]
     plan = make_plan(scene)
-    assert er.exit_status == 0 and er.version.startswith("22 Jul 2025") and er.steps > 0
+    assert er.exit_status == 0 and er.version.startswith("LAMMPS (22 Jul 2025") and er.steps > 0
     table = np.loadtxt(run_dir / "massflow.txt", comments="#")
     assert (run_dir / "massflow.txt").read_text().startswith("# time_s mass_kg count")
     t, mass, count = table[:, 0], table[:, 1], table[:, 2]

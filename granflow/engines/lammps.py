@@ -1,15 +1,17 @@
 """Run LAMMPS decks: in-process through the ``lammps`` Python module (np == 1) or
 as MPICH ``mpiexec -n N lmp`` (np > 1), with a progress bar and a watchdog.
 
-In-process (np == 1) the deck is fed to LAMMPS one command at a time. Before the
-first ``run`` a ``fix granflow_watch all external pf/callback`` is added, so every
-``watch_every`` steps Python sees the live atoms: the progress bar follows the
-step counter, NaNs and the kinetic energy are checked, and a ``watch`` callable
-can end the current ``run`` early (return True: the deck goes on with its next
-command, e.g. a settle phase ended on a kinetic-energy criterion) or stop the
-whole deck (raise, e.g. :class:`~granflow.errors.BlowUpError`). Decks that loop
-with ``label``/``jump`` cannot be fed line by line; they go to ``lammps.file()``
-whole, watched through their log like the MPI case.
+In-process (np == 1) the deck is fed to LAMMPS one command at a time; the few
+commands the library interface cannot execute itself (``label``, ``jump SELF``,
+the jump skipped after an exhausted ``next``, ``quit``, also inside ``if``) are
+interpreted here with LAMMPS' semantics, so a deck behaves as under ``lmp -in``.
+Before the first ``run`` a ``fix granflow_watch all external pf/callback`` is
+added: every ``watch_every`` steps Python sees the live atoms. The progress bar
+follows the step counter, NaN velocities raise :class:`~granflow.errors.BlowUpError`,
+and a ``watch`` callable gets a :class:`Sample` (kinetic energies, max speed, and
+the log state: phase, last thermo row); it can end the current ``run`` early
+(return True: the deck goes on with its next command, e.g. a settle phase ended
+on a kinetic-energy criterion) or stop the whole deck (raise).
 
 np > 1 launches the ``lmp`` binary of the same wheel under the venv's MPICH
 ``mpiexec`` (explicit path: Debian's OpenMPI ``mpirun`` serves LIGGGHTS and
@@ -53,6 +55,7 @@ __all__ = [
 ]
 
 WATCH_FIX_ID = "granflow_watch"
+_PACKAGES_OF_INTEREST = ("GRANULAR", "OPENMP", "EXTRA-FIX", "EXTRA-COMPUTE", "PYTHON", "KOKKOS", "GPU", "VTK")
 _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 
 
@@ -188,7 +191,7 @@ _VERSION: str | None = None
 
 
 def lammps_version() -> str:
-    """LAMMPS version string, e.g. ``'22 Jul 2025 - Update 4'`` (from the library's own banner)."""
+    """LAMMPS version as its log banner writes it, e.g. ``'LAMMPS (22 Jul 2025 - Update 4)'``."""
     global _VERSION
     if _VERSION is None:
         banner = ""
@@ -197,11 +200,11 @@ def lammps_version() -> str:
                                     env=_child_env(), timeout=60).stdout
         m = re.search(r"Simulator - (.+?)\s*$", banner, re.M)
         if m:
-            _VERSION = m.group(1)
+            _VERSION = f"LAMMPS ({m.group(1)})"
         else:
             lmp = _open(["-log", "none", "-screen", "none", "-nocite"])
             try:
-                _VERSION = _format_version(lmp.version())
+                _VERSION = f"LAMMPS ({_format_version(lmp.version())})"
             finally:
                 lmp.close()
     return _VERSION
@@ -210,8 +213,9 @@ def lammps_version() -> str:
 def find_lammps() -> dict[str, Any]:
     """Describe the installed LAMMPS for ``granflow engines``.
 
-    Keys: name, version, module (path), executable, mpiexec, mpi (flavour and version),
-    mpi_support, packages (sorted list), GRANULAR, OPENMP (bools), pypi (wheel version).
+    Keys: engine, version, module (path), executable, mpiexec, mpi (flavour and version),
+    mpi_support, GRANULAR, OPENMP (bools), packages (those of interest to granflow that are
+    present), n_packages (all installed), pypi (wheel version).
     Raises :class:`EngineNotFound` if the module or its shared library cannot be loaded.
     """
     lammps = _import_lammps()
@@ -226,15 +230,16 @@ def find_lammps() -> dict[str, Any]:
     except importlib.metadata.PackageNotFoundError:
         mpich = "unknown"
     info: dict[str, Any] = {
-        "name": "lammps",
+        "engine": "lammps",
         "version": lammps_version(),
         "module": str(Path(lammps.__file__).parent),
         "executable": str(_lmp_binary()),
         "mpi": mpich,
         "mpi_support": mpi_support,
-        "packages": packages,
         "GRANULAR": "GRANULAR" in packages,
         "OPENMP": "OPENMP" in packages,
+        "packages": " ".join(p for p in _PACKAGES_OF_INTEREST if p in packages),
+        "n_packages": len(packages),
     }
     with contextlib.suppress(Exception):
         info["mpiexec"] = str(_mpiexec())
@@ -272,11 +277,6 @@ def split_commands(text: str) -> list[tuple[int, str]]:
         if body and not body.startswith("#"):
             out.append((start, cmd))
     return out
-
-
-def _first_word(cmd: str) -> str:
-    words = cmd.split()
-    return words[0] if words else ""
 
 
 @contextlib.contextmanager
@@ -433,6 +433,8 @@ class _InProcess:
             if self.deadline is not None and time.monotonic() > self.deadline:
                 raise EngineError(f"LAMMPS: time limit reached at step {step}")
             s = self.sample(step, nlocal)
+            if s.log.phase and self.progress.bar is not None:
+                self.progress.bar.set_description_str(f"{s.log.phase:>9}", refresh=False)
             _check_finite(s)
             if self.watch is not None and self.watch(s):
                 self.soft_stop = True
