@@ -329,3 +329,27 @@ def test_in_process_loops_follow_lammps_label_jump_next_semantics(lammps_availab
     out = [ln for ln in (tmp_path / "log.lammps").read_text().splitlines()
            if ln.split()[:1] and ln.split()[0] in ("ITER", "AFTER", "DONE", "SKIPPED?")]
     assert out == ["ITER 1", "AFTER 1", "ITER 2", "SKIPPED?", "ITER 3", "AFTER 3", "DONE"]
+
+
+def test_ctrl_c_stops_an_in_process_run_cleanly(lammps_available, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    deck = tmp_path / "in.long"
+    deck.write_text(FALL.replace("run 2000", "run 100000000").replace("thermo 100", "thermo 10000"))
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            "from pathlib import Path; from granflow.engines.lammps import run_deck\n"
+            f"run_deck(Path({str(deck)!r}), Path({str(tmp_path)!r}), progress=False)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stderr=subprocess.PIPE)
+    log = tmp_path / "log.lammps"
+    t0 = time.monotonic()
+    while not (log.exists() and "Step" in log.read_text()) and time.monotonic() - t0 < 60:
+        time.sleep(0.1)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    t1 = time.monotonic()
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode != 0 and b"KeyboardInterrupt" in err
+    assert time.monotonic() - t1 < 10

@@ -33,6 +33,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -504,8 +505,10 @@ class _Interpreter:
     for what the library interface cannot do itself: ``label``, ``jump SELF [label]``
     (also inside ``if``), the jump skipped after an exhausted ``next``, and ``quit``."""
 
-    def __init__(self, lmp: Any, deck: Path, commands: list[tuple[int, str]], runner: _InProcess) -> None:
+    def __init__(self, lmp: Any, deck: Path, commands: list[tuple[int, str]], runner: _InProcess,
+                 signals: "_Signals | None" = None) -> None:
         self.lmp, self.deck, self.commands, self.runner = lmp, deck, commands, runner
+        self.signals = signals
         self.labels: dict[str, int] = {}
         for i, (_, c) in enumerate(commands):
             w = c.split()
@@ -522,6 +525,8 @@ class _Interpreter:
         """Execute the deck; returns the quit status (0 when it ran to its end)."""
         lmp, pc, skip_jump = self.lmp, 0, False
         while pc < len(self.commands):
+            if self.signals is not None and self.signals.pending is not None:
+                return 128 + self.signals.pending  # interrupted: the handler is called on exit
             lineno, cmd = self.commands[pc]
             pc += 1
             words = cmd.split()
@@ -561,6 +566,40 @@ class _Interpreter:
         return 0
 
 
+class _Signals:
+    """While LAMMPS runs in-process, SIGINT/SIGTERM only ask for a clean stop (the run ends
+    within ``watch_every`` steps, the instance is closed); the signal's previous handler is
+    then invoked, so Ctrl-C still raises KeyboardInterrupt. Main thread only."""
+
+    def __init__(self, lmp: Any) -> None:
+        self.lmp = lmp
+        self.prev: dict[int, Any] = {}
+        self.pending: int | None = None
+
+    def handler(self, signum: int, _frame: Any) -> None:
+        self.pending = signum
+        self.lmp.force_timeout()
+
+    def __enter__(self) -> "_Signals":
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                prev = signal.getsignal(sig)
+                if prev is not signal.SIG_IGN and prev is not None:
+                    self.prev[sig] = prev
+                    signal.signal(sig, self.handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        for sig, prev in self.prev.items():
+            signal.signal(sig, prev)
+        if self.pending is not None and exc[0] is None:
+            prev = self.prev.get(self.pending)
+            if callable(prev):
+                prev(self.pending, None)
+            elif prev == signal.SIG_DFL:
+                os.kill(os.getpid(), self.pending)
+
+
 def _run_in_process(deck: Path, workdir: Path, log_path: Path, *, progress: bool, watch: Watch | None,
                     every: int, variables: Mapping[str, Any] | None, total_steps: int | None,
                     timeout: float | None) -> tuple[int, list[str]]:
@@ -579,7 +618,8 @@ def _run_in_process(deck: Path, workdir: Path, log_path: Path, *, progress: bool
             runner = _InProcess(lmp, watch=watch, progress=bar, every=every, deadline=deadline,
                                 log_path=log_path)
             runner.preset_total = bool(total_steps)
-            status = _Interpreter(lmp, deck, commands, runner).run()
+            with _Signals(lmp) as signals:
+                status = _Interpreter(lmp, deck, commands, runner, signals).run()
         return status, command
     finally:
         bar.close()
