@@ -785,6 +785,11 @@ def run_deck(deck: Path, workdir: Path, *, np: int = 1, log_name: str = "log.lam
 # template context (phase 2): what the LAMMPS decks need beyond granflow.deck
 
 
+#: create_atoms random tries per particle: 1000 fills a loose (0.3) insertion column to ~98 %
+#: in one round, close to LIGGGHTS insert/pack (~96 %); 100 gave 88 % and a denser,
+#: layered bed after the top-up rounds.
+INSERT_TRIES = 1000
+
 #: Rolling (EPSD, Ai et al. 2011) spring: k_roll = ROLLING_STIFFNESS_FACTOR mu_r^2 k_n.
 ROLLING_STIFFNESS_FACTOR = 2.25
 
@@ -911,6 +916,7 @@ def lammps_context(scene: Any, plan: Any = None) -> dict[str, Any]:
                         for i, (c, n) in enumerate(zip(parts.classes,
                                                        _class_counts(plan.n_particles, parts.number_fractions())))],
         "overlap": fmt(parts.d_max),
+        "insert_tries": INSERT_TRIES,
     }
     r_max = parts.d_max / 2
     if isinstance(geo, Hopper):
