@@ -36,6 +36,9 @@ demo: setup ## run the small default hopper and tumbler scenes and print their h
 test: setup ## run the test suite (real engines on tiny scenes)
 	$(VENV)/bin/pytest -q
 
+crosscheck: setup ## default hopper and tumbler on LIGGGHTS and LAMMPS -> benchmarks/results/crosscheck.*
+	$(PY) benchmarks/crosscheck.py --out $(RUNS)
+
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis
 	$(PY) benchmarks/bench_dump_reader.py --size-mb 200

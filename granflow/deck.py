@@ -167,6 +167,10 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "rotate_max_chunks": plan.rotate_max_chunks,
             "early_stop": scene.run.rotate.target_stderr_deg is not None,
         })
+    if scene.engine == "lammps":
+        from .engines.lammps import lammps_context  # LAMMPS-only derived springs and regions
+
+        ctx.update(lammps_context(scene, plan))
     return ctx
 
 

@@ -26,7 +26,7 @@ from .scene import Scene
 
 DECK_NAME = {"liggghts": "in.liggghts", "lammps": "in.lammps"}
 #: Engine warnings that are part of normal operation (insertion in rounds) and not shown.
-EXPECTED_WARNINGS = ("Less insertions than requested",)
+EXPECTED_WARNINGS = ("Less insertions than requested", "Only inserted")
 
 
 class EngineWarning(UserWarning):
@@ -66,13 +66,16 @@ def render(scene: Scene, dest: Path) -> Rendered:
     (dest / "scene.yaml").write_text(yaml.safe_dump(scene_data, sort_keys=False))
     rundir.atomic_write_json(dest / rundir.SCENE_JSON, {"scene_id": scene.scene_id(), "canonical": scene.canonical()})
     rundir.atomic_write_json(dest / "plan.json", plan.as_dict())
-    meshes = geometry.build_meshes(scene, dest / "meshes", cache=paths.mesh_cache_dir())
+    # LAMMPS walls are regions (no STL walls in this release): no meshes to write.
+    meshes = (geometry.build_meshes(scene, dest / "meshes", cache=paths.mesh_cache_dir())
+              if scene.engine == "liggghts" else {})
     ctx = deck_context(scene, plan, {k: f"meshes/{p.name}" for k, p in meshes.items()})
     deck = dest / DECK_NAME[scene.engine]
     deck.write_text(render_deck(scene, ctx))
     if scene.geometry.kind == "tumbler":
         (dest / "dump").mkdir(exist_ok=True)
-    (dest / "restart").mkdir(exist_ok=True)
+    if plan.checkpoint_every and scene.engine == "liggghts":
+        (dest / "restart").mkdir(exist_ok=True)
     return Rendered(dest, deck, plan, meshes)
 
 

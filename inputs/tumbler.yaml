@@ -8,8 +8,7 @@ material:
   density: 2500.0            # kg/m^3
   restitution: 0.5
   friction: 0.5
-  rolling_friction: 0.05
-  rolling_model: cdt
+  rolling_friction: 0.05     # CDT torque on LIGGGHTS, SDS (same cap) on LAMMPS
 particles:
   diameter: 0.002            # m
 geometry:
