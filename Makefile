@@ -39,6 +39,9 @@ test: setup ## run the test suite (real engines on tiny scenes)
 crosscheck: setup ## default hopper and tumbler on LIGGGHTS and LAMMPS -> benchmarks/results/crosscheck.*
 	$(PY) benchmarks/crosscheck.py --out $(RUNS)
 
+stability: setup ## critical timestep per stiffness and stress scenes -> benchmarks/results/stability.*
+	$(PY) benchmarks/stability.py
+
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis
 	$(PY) benchmarks/bench_dump_reader.py --size-mb 200

@@ -149,7 +149,8 @@ def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]
 def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = True,
               timeout: float | None = None) -> RunResult:
     """Run a scene into its run directory, reusing a complete run of the same scene."""
-    run_dir = run_dir_for(scene, out_root)
+    # Absolute: the in-process LAMMPS runner changes the working directory while it runs.
+    run_dir = run_dir_for(scene, Path(out_root).resolve())
     with rundir.locked(run_dir):
         check_existing(scene, run_dir)
         manifest = rundir.read_manifest(run_dir)  # a corrupt manifest is an error, not a redo
