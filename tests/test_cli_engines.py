@@ -1,0 +1,31 @@
+"""The CLI with each engine: relative output folders, --engine override, engine listing."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+def test_lammps_run_with_a_relative_out_folder(tmp_path):
+    # the in-process LAMMPS runner changes the working directory while it runs
+    p = subprocess.run([sys.executable, "-m", "granflow", "run", str(SCENES / "tiny_hopper.yaml"),
+                        "--engine", "lammps", "--out", "runs", "--json", "--quiet"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    data = json.loads(p.stdout)
+    d = Path(data["run_dir"])
+    assert d.is_absolute() and d.parent == (tmp_path / "runs").resolve()
+    assert (d / "in.lammps").exists() and (d / "manifest.json").exists() and not (d / "meshes").exists()
+    assert data["results"]["mass_rate_kg_s"] > 0
+
+
+def test_engines_lists_both_with_versions():
+    p = subprocess.run([sys.executable, "-m", "granflow", "engines", "--json"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    rows = {r["engine"]: r for r in json.loads(p.stdout)}
+    assert "LIGGGHTS-PUBLIC 3.8.0" in rows["liggghts"]["version"]
+    assert rows["lammps"]["version"].startswith("LAMMPS (") and rows["lammps"]["GRANULAR"] is True
