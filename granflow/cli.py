@@ -59,7 +59,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(json.dumps({"run_dir": str(res.run_dir), "reused": res.reused, "results": res.results}, indent=2))
     else:
         how = "reused" if res.reused else f"ran in {res.manifest['wall_time_s']:.1f} s"
-        print(f"{scene.name}: {headline(res.results)}  [{res.run_dir}, {how}]")
+        print(f"{scene.name}: {headline(res.results)}  [{_shown(res.run_dir)}, {how}]")
     return 0
 
 
@@ -181,6 +181,14 @@ def main(argv: list[str] | None = None) -> int:
         except (OSError, ValueError) as e:
             print(f"granflow: error: {_one_line(str(e))}", file=sys.stderr)
             return 1
+
+
+def _shown(path: Path) -> str:
+    """A path relative to the working directory when it lies below it."""
+    try:
+        return str(path.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
 
 
 def _one_line(s: str) -> str:
