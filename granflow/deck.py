@@ -72,15 +72,17 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
     rolling_on = mat.rolling_friction > 0 or (mat.wall.rolling_friction or 0) > 0
     rolling_model = (mat.rolling_model or ("cdt" if scene.engine == "liggghts" else "sds")) if rolling_on else None
     seeds = list(plan.seeds)
+    fill_seeds = _prime_run(seeds[2], plan.fill_max_chunks)
     classes = []
     mass_fr = parts.mass_fractions()
     num_fr = parts.number_fractions()
-    seed = seeds[0]
+    # LIGGGHTS aborts when two random generators share a seed: templates after the
+    # first take primes above every other seed of the deck.
+    extra = _prime_run(max(seeds + fill_seeds) + 1, len(parts.classes))
     for i, c in enumerate(parts.classes):
-        if i > 0:
-            seed = next_prime_seed(seed + 2)
         classes.append({"radius": fmt(c.diameter / 2), "diameter": fmt(c.diameter),
-                        "fraction": fmt(mass_fr[i]), "number_fraction": fmt(num_fr[i]), "seed": seed})
+                        "fraction": fmt(mass_fr[i]), "number_fraction": fmt(num_fr[i]),
+                        "seed": seeds[0] if i == 0 else extra[i - 1]})
     ctx: dict[str, Any] = {
         "name": scene.name,
         "scene_id": scene.scene_id(),
@@ -113,7 +115,7 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
         "density": fmt(mat.density),
         "classes": classes,
         "seeds": seeds,
-        "fill_seeds": _prime_run(seeds[2], plan.fill_max_chunks),
+        "fill_seeds": fill_seeds,
         "n_particles": plan.n_particles,
         "fill_chunk": plan.fill_chunk,
         "fill_max_chunks": plan.fill_max_chunks,
@@ -140,6 +142,8 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "insert_zhi": fmt(plan.insert_zhi),
             "silo_top": fmt(plan.silo_top),
             "outlet_z": fmt(plan.outlet_z),
+            # below the floor (or the cone) before discharge = through the wall
+            "escape_floor_z": fmt(-0.5 * parts.d_min if geo.bottom == "flat" else -0.5 * parts.d_min),
             "record_every": plan.record_every,
             "discharge_chunk": plan.discharge_chunk,
             "discharge_max_chunks": plan.discharge_max_chunks,

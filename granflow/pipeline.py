@@ -21,6 +21,7 @@ from .errors import GranflowError
 from .earlystop import EarlyStop
 from .resume import find_checkpoint, prepare
 from .plan import Plan, make_plan
+from .engines.logwatch import LogFollower
 from .stability import StabilityWatch
 from .scene import Scene
 
@@ -176,6 +177,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
                                  timeout=timeout, watch=watch)
             if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
                 raise rundir.disk_full_error(run_dir)  # the engine may have lost writes silently
+            stability(LogFollower(er.log_path).poll())  # rows printed after the last poll
             for w in er.warnings:
                 if not any(x in w for x in EXPECTED_WARNINGS):
                     warnings.warn(f"{scene.engine}: {w}", EngineWarning, stacklevel=2)

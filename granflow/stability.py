@@ -40,29 +40,51 @@ class StabilityWatch:
         self.ke_max = kinetic_energy_bound(scene, plan)
         self.atoms_after_fill: int | None = None
         self.hopper = isinstance(scene.geometry, Hopper)
+        self._seen = 0
 
     def __call__(self, state) -> None:
-        row = state.last_row
-        if not row:
+        """Check every thermo row printed since the last call (also after the run, for the rest)."""
+        rows = getattr(state, "rows", None)
+        if rows is None:  # a runner that only reports the newest row
+            if state.last_row:
+                self._check(state.phase, state.last_row)
             return
+        while self._seen < len(rows):
+            phase, row = rows[self._seen]
+            self._seen += 1
+            self._check(phase, row)
+
+    def _check(self, phase: str, row: dict[str, float]) -> None:
+        step = int(row.get("Step", 0))
         ke = row.get("ke_t", row.get("c_ke_t"))
         if ke is not None and ke > self.ke_max:
-            raise BlowUpError(f"numerical blow-up at step {state.step}: kinetic energy {ke:.3g} J exceeds "
+            raise BlowUpError(f"numerical blow-up at step {step}: kinetic energy {ke:.3g} J exceeds "
                               f"{self.ke_max:.3g} J, {KE_MARGIN:g}x what gravity and the walls can supply "
                               f"(timestep {self.plan.timestep_fraction:.0%} of the Rayleigh time too large?)")
         dt_hertz = row.get("ts_check[2]")
         if dt_hertz is not None and dt_hertz > 1.0:
-            raise BlowUpError(f"timestep violation at step {state.step}: dt is {dt_hertz:.2f} x the Hertz "
+            raise BlowUpError(f"timestep violation at step {step}: dt is {dt_hertz:.2f} x the Hertz "
                               "contact time, contacts are not resolved")
         skin = row.get("ts_check[3]")
         if skin is not None and skin > 1.0:
-            raise BlowUpError(f"timestep violation at step {state.step}: particles travel {skin:.2f} x the "
+            raise BlowUpError(f"timestep violation at step {step}: particles travel {skin:.2f} x the "
                               "neighbour skin in one step, contacts are missed")
+        escaped = row.get("n_out")
+        if escaped:
+            raise BlowUpError(f"particles escaped through the walls at step {step}: {int(escaped)} "
+                              "centres outside the vessel (overlaps too deep or timestep too large)")
+        below = row.get("n_below")
+        if below and phase != "discharge":
+            raise BlowUpError(f"particles fell through the closed floor at step {step}: {int(below)} "
+                              "below the orifice plane before discharge (timestep too large?)")
         atoms = row.get("Atoms")
         if atoms is None:
             return
-        if state.phase in ("settle", "rotate", "measure") and self.atoms_after_fill is None:
+        if phase in ("settle", "rotate", "measure") and self.atoms_after_fill is None:
             self.atoms_after_fill = int(atoms)
-        if self.atoms_after_fill is not None and state.phase != "discharge" and atoms < self.atoms_after_fill:
-            raise BlowUpError(f"particles lost through the walls at step {state.step}: {int(atoms)} left of "
+        if self.atoms_after_fill is not None and phase != "discharge" and atoms < self.atoms_after_fill:
+            raise BlowUpError(f"particles lost through the walls at step {step}: {int(atoms)} left of "
                               f"{self.atoms_after_fill} (overlaps too deep or timestep too large)")
+        if phase in ("settle", "rotate", "measure") and atoms < self.plan.n_particles:
+            raise BlowUpError(f"particles lost at step {step}: {int(atoms)} of {self.plan.n_particles} "
+                              "after filling (they left the box: timestep too large or walls crossed)")

@@ -42,7 +42,7 @@ def base(kind: str) -> dict:
 def test_no_rolling_lines_without_rolling_friction():
     d = base("hopper")
     d["material"]["rolling_friction"] = 0.0
-    d["material"].pop("rolling_model")
+    d["material"].pop("rolling_model", None)
     text = render(d)
     assert "coefficientRollingFriction" not in text and "rolling_friction" not in text
     assert "coefficientRollingFriction" in render(base("hopper"))

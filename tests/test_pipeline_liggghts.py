@@ -54,7 +54,7 @@ def test_hopper_inserts_exactly_the_planned_count_and_counts_discharge(tiny_runs
     # the engine's own count: particles left at the end (log) + discharged = inserted, up to the
     # particles that crossed after the table's last row (it is written every record interval)
     log = (r.run_dir / "log.liggghts").read_text().splitlines()
-    rows = [ln.split() for ln in log if ln.split() and ln.split()[0].isdigit() and len(ln.split()) == 7]
+    rows = [ln.split() for ln in log if ln.split() and ln.split()[0].isdigit() and len(ln.split()) == 9]
     left = int(rows[-1][1])
     in_transit = r.results["number_rate_per_s"] * 2 * scene.run.discharge.record_interval + 2
     assert 0 <= plan.n_particles - (left + int(tab.count[-1])) <= in_transit
@@ -151,3 +151,39 @@ def test_render_writes_deck_without_running(tmp_path):
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "r" / "in.liggghts").exists() and (tmp_path / "r" / "meshes" / "shell.stl").exists()
     assert not (tmp_path / "r" / "log.liggghts").exists()
+
+
+def test_polydisperse_deck_seeds_are_distinct_primes():
+    from granflow.deck import deck_context, render_deck
+    from granflow.physics import is_prime
+    from granflow.scene import load_yaml, scene_from_dict
+
+    d = load_yaml(SCENES / "tiny_hopper.yaml")
+    d["particles"] = {"distribution": [{"diameter": 0.002, "fraction": 1}, {"diameter": 0.003, "fraction": 1},
+                                       {"diameter": 0.004, "fraction": 1}]}
+    s = scene_from_dict(d)
+    text = render_deck(s, deck_context(s, mesh_files={"bottom": "b", "plug": "p", "outlet": "o"}))
+    seeds = []
+    for ln in text.splitlines():
+        tok = ln.split()
+        if "particletemplate/sphere" in tok or "particledistribution/discrete" in tok:
+            seeds.append(int(tok[4]))
+        if tok[:3] == ["variable", "fill_seed", "index"]:
+            seeds += [int(x) for x in tok[3:]]
+    assert len(seeds) == 4 + make_plan(s).fill_max_chunks
+    assert len(set(seeds)) == len(seeds) and all(x > 10000 and is_prime(x) for x in seeds)
+
+
+def test_error_printed_only_on_screen_before_abort_reaches_the_user(tmp_path):
+    # LIGGGHTS aborts on a reused seed and the log never gets the ERROR line
+    from granflow.pipeline import render
+
+    r = render(load_scene(SCENES / "tiny_hopper.yaml"), tmp_path)
+    text = r.deck.read_text()
+    tseed = next(ln.split()[4] for ln in text.splitlines() if "particletemplate/sphere" in ln)
+    lines = [(" ".join(ln.split()[:4] + [tseed] + ln.split()[5:]) if "particledistribution/discrete" in ln else ln)
+             for ln in text.splitlines()]
+    r.deck.write_text("\n".join(lines) + "\n")
+    (tmp_path / "control.in").write_text("variable gf_stop equal 0\n")
+    with pytest.raises(EngineError, match="random seeds"):
+        liggghts.run_deck(r.deck, tmp_path, progress=False)

@@ -45,6 +45,11 @@ def command(deck: Path, np: int, log_name: str) -> list[str]:
     if exe is None:
         raise EngineNotFound("LIGGGHTS not found: install Debian's 'liggghts' package (make setup does)")
     cmd = [exe, "-in", deck.name, "-log", log_name, "-echo", "log"]
+    # Line-buffered stdout: an 'ERROR on proc N' printed just before MPI_Abort is
+    # otherwise lost in the stdio buffer (and the log may not have it either).
+    stdbuf = shutil.which("stdbuf")
+    if stdbuf:
+        cmd = [stdbuf, "-oL", "-eL"] + cmd
     if np > 1:
         mpirun = shutil.which(MPIRUN)
         if mpirun is None:
@@ -99,8 +104,12 @@ def run_deck(deck: Path, workdir: Path, *, np: int = 1, log_name: str = "log.lig
     if bar is not None:
         bar.close()
     if state.errors or rc != 0 or state.fail:
+        screen_errors = [ln.strip() for ln in tail(workdir / "stdout.txt", 200).splitlines()
+                         if ln.startswith("ERROR")]
         if state.errors:
             msg = state.errors[0]
+        elif screen_errors:
+            msg = screen_errors[0]
         elif state.fail:
             msg = f"run stopped: {state.fail[0]}"
         elif rc < 0:

@@ -15,6 +15,8 @@ class LogState:
     phase: str = ""
     columns: list[str] = field(default_factory=list)
     last_row: dict[str, float] = field(default_factory=dict)
+    #: every thermo row so far, with the phase it was printed in
+    rows: list[tuple[str, dict[str, float]]] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     fail: list[str] = field(default_factory=list)
@@ -90,6 +92,7 @@ class LogFollower:
                 s.last_row = {c: float(v) for c, v in zip(s.columns, tok)}
             except ValueError:
                 return
+            s.rows.append((s.phase, s.last_row))
             s.step = int(tok[0])
         elif line.startswith("Loop time"):
             s.columns = []
