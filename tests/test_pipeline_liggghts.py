@@ -161,6 +161,7 @@ def test_polydisperse_deck_seeds_are_distinct_primes():
     d = load_yaml(SCENES / "tiny_hopper.yaml")
     d["particles"] = {"distribution": [{"diameter": 0.002, "fraction": 1}, {"diameter": 0.003, "fraction": 1},
                                        {"diameter": 0.004, "fraction": 1}]}
+    d["geometry"]["orifice_diameter"] = 0.012  # 3 x the largest bead: no clogging warning
     s = scene_from_dict(d)
     text = render_deck(s, deck_context(s, mesh_files={"bottom": "b", "plug": "p", "outlet": "o"}))
     seeds = []
