@@ -18,6 +18,8 @@ from .rundir import atomic_write_text
 from .scene import Hopper, Scene
 
 CONTROL = "control.in"
+#: Consecutive checks that must meet the target before a run is stopped.
+CONFIRM = 3
 
 
 def write_control(run_dir: Path, stop: bool) -> None:
@@ -32,6 +34,8 @@ class EarlyStop:
         self.every_s = every_s
         self._next = 0.0
         self.stopped: dict | None = None
+        self._below = 0
+        self._seen = 0  # rows or frames seen at the last check
         write_control(run_dir, False)
 
     @property
@@ -64,16 +68,20 @@ class EarlyStop:
 
         run = self.scene.run.discharge
         tab = read_massflow(self.run_dir / "massflow.txt")
-        if len(tab.time) < 20 or tab.time[-1] < run.min_duration:
-            return None
+        if len(tab.time) < 20 or tab.time[-1] < run.min_duration or len(tab.time) == self._seen:
+            return None  # too early, or nothing new since the last check
+        self._seen = len(tab.time)
         res = discharge_rate(tab.time, tab.mass, tab.count)
         w0, w1 = res.window_s
         if w1 - w0 < 0.5 * tab.time[-1]:
             return None  # steady part not yet established: the window may still move
         if res.mass_rate_kg_s and res.mass_rate_stderr_kg_s is not None:
             rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
-            if rel < run.target_rel_error:
-                return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error}",
+            # Stopping the first time a noisy error estimate dips below the target biases the
+            # reported error low: the target must hold on CONFIRM consecutive checks.
+            self._below = self._below + 1 if rel < run.target_rel_error else 0
+            if self._below >= CONFIRM:
+                return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
                         "discharge_time_s": float(tab.time[-1])}
         return None
 
@@ -86,11 +94,14 @@ class EarlyStop:
         rot = self.scene.run.rotate
         files = sorted((self.run_dir / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
         files = files[:-1]  # the newest may still be being written
-        if len(files) < rot.min_frames:
+        if len(files) < rot.min_frames or len(files) == self._seen:
             return None
+        self._seen = len(files)
         res = repose_angle(read_frames(files), "y", (0.0, 0.0), self.scene.geometry.radius,
                            omega=self.plan.omega, froude=self.plan.froude)
-        if res.angle_stderr_deg is not None and res.angle_stderr_deg < rot.target_stderr_deg:
-            return {"reason": f"angle stderr {res.angle_stderr_deg:.3g} deg < {rot.target_stderr_deg}",
-                    "frames": len(files)}
+        ok = res.angle_stderr_deg is not None and res.angle_stderr_deg < rot.target_stderr_deg
+        self._below = self._below + 1 if ok else 0
+        if self._below >= CONFIRM:
+            return {"reason": f"angle stderr {res.angle_stderr_deg:.3g} deg < {rot.target_stderr_deg} "
+                              f"on {CONFIRM} checks", "frames": len(files)}
         return None
