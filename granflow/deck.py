@@ -6,7 +6,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import jinja2
@@ -142,8 +141,8 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "insert_zhi": fmt(plan.insert_zhi),
             "silo_top": fmt(plan.silo_top),
             "outlet_z": fmt(plan.outlet_z),
-            # below the floor (or the cone) before discharge = through the wall
-            "escape_floor_z": fmt(-0.5 * parts.d_min if geo.bottom == "flat" else -0.5 * parts.d_min),
+            # a centre below the orifice plane before discharge has gone through the floor or cone
+            "escape_floor_z": fmt(-0.5 * parts.d_min),
             "record_every": plan.record_every,
             "discharge_chunk": plan.discharge_chunk,
             "discharge_max_chunks": plan.discharge_max_chunks,

@@ -133,6 +133,17 @@ class Frame:
                 f"(columns: {' '.join(self.columns) or 'none'})"
             ) from None
 
+    def radii(self, diameter: float | None = None) -> np.ndarray | None:
+        """Particle radii [length]: the ``radius`` column, else half the ``diameter`` column,
+        else ``diameter`` / 2 for every particle when given; None if none of these exists."""
+        if self.has("radius"):
+            return self.column("radius")
+        if self.has("diameter"):
+            return 0.5 * self.column("diameter")
+        if diameter is not None:
+            return np.full(self.natoms, diameter / 2)
+        return None
+
     def positions(self) -> np.ndarray:
         """(natoms, 3) unscaled positions [length]."""
         return np.column_stack([self.column(c) for c in ("x", "y", "z")])

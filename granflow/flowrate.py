@@ -286,12 +286,8 @@ def particle_masses(frame: Frame, density: float | None = None) -> np.ndarray | 
     (or ``diameter``); None if neither is possible."""
     if frame.has("mass"):
         return frame.column("mass")
-    if density is not None:
-        if frame.has("radius"):
-            return 4.0 / 3.0 * math.pi * frame.column("radius") ** 3 * density
-        if frame.has("diameter"):
-            return math.pi / 6.0 * frame.column("diameter") ** 3 * density
-    return None
+    r = frame.radii() if density is not None else None
+    return None if r is None else 4.0 / 3.0 * math.pi * r**3 * density
 
 
 def frame_time(frame: Frame, timestep: float | None) -> float:
@@ -392,11 +388,8 @@ def bulk_density(frame: Frame, axis_center: tuple[float, float] | None, silo_rad
         return float(m[inside].sum() / volume)
     if method != "fraction":
         raise AnalysisError(f"bulk-density method must be 'fraction' or 'centres', got {method!r}")
-    if frame.has("radius"):
-        r = frame.column("radius")
-    elif frame.has("diameter"):
-        r = 0.5 * frame.column("diameter")
-    else:
+    r = frame.radii()
+    if r is None:
         raise AnalysisError(f"{frame.source}: method 'fraction' needs a 'radius' column; use method='centres'")
     fz = _cap_fraction(z_max - z, r) - _cap_fraction(z_min - z, r)
     fr = _cap_fraction(silo_radius - rho, r)
@@ -447,11 +440,8 @@ def settled_bed_region(frame: Frame, axis_center: tuple[float, float] | None = N
     x, y, z = frame.column("x"), frame.column("y"), frame.column("z")
     if frame.natoms < 10:
         raise AnalysisError(f"{frame.source}: timestep {frame.timestep}: too few particles for a bed ({frame.natoms})")
-    if frame.has("radius"):
-        r = frame.column("radius")
-    elif diameter is not None:
-        r = np.full(frame.natoms, diameter / 2)
-    else:
+    r = frame.radii(diameter)
+    if r is None:
         raise AnalysisError(f"{frame.source}: need a 'radius' column or a particle diameter")
     d = float(diameter if diameter is not None else 2 * np.median(r))
     if axis_center is None:

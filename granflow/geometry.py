@@ -87,10 +87,15 @@ def disc_y(r: float, y: float, n: int, normal_sign: float) -> Mesh:
     return pts, tris
 
 
+def _edge_cross(mesh: Mesh) -> np.ndarray:
+    """Cross product of each triangle's two edges (twice its area, along its normal)."""
+    p, t = mesh
+    return np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+
+
 def normals(mesh: Mesh) -> np.ndarray:
     """Unit normals of the triangles (right-hand rule)."""
-    p, t = mesh
-    n = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+    n = _edge_cross(mesh)
     return n / np.linalg.norm(n, axis=1, keepdims=True)
 
 
@@ -143,9 +148,7 @@ def build_meshes(scene: Scene, dest: Path, cache: Path | None = None) -> dict[st
     dest.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
     for name, mesh in scene_meshes(scene).items():
-        bad = np.linalg.norm(np.cross(mesh[0][mesh[1][:, 1]] - mesh[0][mesh[1][:, 0]],
-                                      mesh[0][mesh[1][:, 2]] - mesh[0][mesh[1][:, 0]]), axis=1)
-        if np.any(bad <= 0):
+        if np.any(np.linalg.norm(_edge_cross(mesh), axis=1) <= 0):
             raise RenderError(f"mesh '{name}' has degenerate triangles (check the geometry sizes)")
         target = dest / f"{name}.stl"
         if cache is not None:

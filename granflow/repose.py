@@ -408,11 +408,8 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
             skipped += 1
             continue
         xyz = fr.positions()
-        if fr.has("radius"):
-            r = fr.column("radius")
-        elif diameter is not None:
-            r = np.full(fr.natoms, diameter / 2)
-        else:
+        r = fr.radii(diameter)
+        if r is None:
             raise AnalysisError(f"{fr.source}: timestep {fr.timestep}: no 'radius' column; give the particle diameter")
         if d is None:
             d = float(2 * np.median(r))

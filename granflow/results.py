@@ -36,9 +36,8 @@ def _hopper(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
 
     geo = scene.geometry
     frame = next(iter(read_frames(run_dir / "settled.dump")))
-    z_floor = geo.cone_height if geo.bottom == "conical" else 0.0
     bulk = auto_bulk_density(frame, axis_center=(0.0, 0.0), silo_radius=geo.silo_diameter / 2,
-                             density=scene.material.density, z_floor=z_floor)
+                             density=scene.material.density, z_floor=geo.cone_height)
     rate = flowrate_from_massflow(run_dir / "massflow.txt", bulk_density_kg_m3=bulk.bulk_density_kg_m3)
     out = rate.to_dict()
     out.update({

@@ -39,7 +39,6 @@ class StabilityWatch:
         self.scene, self.plan = scene, plan
         self.ke_max = kinetic_energy_bound(scene, plan)
         self.atoms_after_fill: int | None = None
-        self.hopper = isinstance(scene.geometry, Hopper)
         self._seen = 0
 
     def __call__(self, state) -> None:
