@@ -318,13 +318,13 @@ def _normalise(obj: Any) -> Any:
 
 # ---------------------------------------------------------------- loading
 
-def load_yaml(path: Path) -> dict[str, Any]:
-    """Read a YAML mapping with the safe loader; errors name the file."""
+def load_yaml(path: Path, what: str = "scene") -> dict[str, Any]:
+    """Read a YAML mapping with the safe loader; errors name the file (a ``what`` file)."""
     path = Path(path)
     try:
         raw = path.read_bytes()
     except OSError as e:
-        raise SceneError(f"{path}: cannot read scene file ({e.strerror})") from None
+        raise SceneError(f"{path}: cannot read {what} file ({e.strerror})") from None
     if b"\x00" in raw:
         raise SceneError(f"{path}: not a YAML text file (binary content)")
     try:
@@ -336,9 +336,9 @@ def load_yaml(path: Path) -> dict[str, Any]:
         where = f" line {mark.line + 1}" if mark else ""
         raise SceneError(f"{path}:{where} invalid YAML ({getattr(e, 'problem', e)})") from None
     if data is None:
-        raise SceneError(f"{path}: scene file is empty")
+        raise SceneError(f"{path}: {what} file is empty")
     if not isinstance(data, dict):
-        raise SceneError(f"{path}: a scene must be a YAML mapping, got {type(data).__name__}")
+        raise SceneError(f"{path}: a {what} must be a YAML mapping, got {type(data).__name__}")
     return data
 
 

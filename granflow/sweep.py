@@ -3,7 +3,7 @@
 A sweep file (YAML)::
 
     name: friction-study          # optional, default: the file's stem
-    base: ../hopper.yaml          # a scene mapping, or a path relative to this file
+    base: hopper_base.yaml        # a scene mapping, or a scene file in this file's folder
     grid:                         # cartesian product
       material.friction: [0.3, 0.5]
       geometry.orifice_diameter: [0.02, 0.03]
@@ -182,6 +182,25 @@ def check_extra_line(line: Any, where: str = "slurm.extra") -> str:
     return line
 
 
+def _base_path(base: str, source: Path, where: str) -> Path:
+    """The base scene file named by a sweep: relative, and inside the sweep file's folder.
+
+    Sweep files travel between colleagues like scenes, so a path that leaves the folder
+    (``../``, an absolute path, a symbolic link pointing elsewhere) is refused.
+    """
+    folder = source.parent.resolve()
+    if not base.strip():
+        raise SceneError(f"{where}: base: empty path (give a scene file next to the sweep file, or a scene mapping)")
+    if Path(base).is_absolute():
+        raise SceneError(f"{where}: base: '{base}' is an absolute path; give a path relative to "
+                         f"the sweep file's folder {folder}")
+    path = (folder / base).resolve()
+    if not path.is_relative_to(folder):
+        raise SceneError(f"{where}: base: '{base}' leaves the sweep file's folder {folder}; "
+                         "copy the scene next to the sweep file or write it inline as a mapping")
+    return path
+
+
 def parse_sweep(data: dict[str, Any], source: Path) -> SweepSpec:
     """Check a sweep mapping read from ``source``; the base may be a relative path."""
     where = str(source)
@@ -197,7 +216,7 @@ def parse_sweep(data: dict[str, Any], source: Path) -> SweepSpec:
     if isinstance(base, str):
         from .scene import load_yaml
 
-        path = (source.parent / base).resolve()
+        path = _base_path(base, source, where)
         base = load_yaml(path)
         base_dir = path.parent
     elif not isinstance(base, dict):
@@ -256,7 +275,7 @@ def load_sweep(path: Path | str) -> SweepSpec:
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: no such sweep file")
-    return parse_sweep(load_yaml(path), path)
+    return parse_sweep(load_yaml(path, "sweep"), path)
 
 
 # ---------------------------------------------------------------- expansion
@@ -536,7 +555,7 @@ def build_sweep(spec: SweepSpec, out_root: Path, source: Path | None = None) -> 
 
 HELP_EPILOG = """\
 sweep file:
-  base: ../hopper.yaml            # scene mapping, or path relative to the sweep file
+  base: hopper_base.yaml          # scene mapping, or a scene file in the sweep file's folder
   grid: {material.friction: [0.3, 0.5], geometry.orifice_diameter: [0.01, 0.012]}
   zip: {material.restitution: [0.4, 0.9], material.density: [2500, 1100]}
   points: [{particles.diameter: 0.003}]

@@ -101,7 +101,8 @@ def test_real_sweep_as_a_slurm_array(slurm_cluster: SlurmCluster, tmp_path: Path
     tiny = Path(__file__).resolve().parent / "scenes" / "tiny_hopper.yaml"
     assert tiny.exists(), f"{tiny} is missing (the tiny LIGGGHTS scene the real sweep tests run)"
     f = tmp_path / "tiny-slurm.yaml"
-    f.write_text(yaml.safe_dump({"name": "tiny-slurm", "base": str(tiny),
+    (tmp_path / "tiny_hopper.yaml").write_text(tiny.read_text())  # the base sits beside the sweep file
+    f.write_text(yaml.safe_dump({"name": "tiny-slurm", "base": "tiny_hopper.yaml",
                                  "grid": {"material.friction": [0.3, 0.6]},
                                  "slurm": {"max_concurrent": 2, "time": "10:00"}}))
     out = tmp_path / "runs"

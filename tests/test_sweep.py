@@ -398,7 +398,8 @@ def tiny_sweep_file(tmp_path: Path, values: list[float], **extra: Any) -> Path:
     """A sweep over the tiny hopper's sliding friction (cheap: same particle count and timestep)."""
     assert TINY.exists(), f"{TINY} is missing (the tiny LIGGGHTS scene the real sweep tests run)"
     f = tmp_path / "tiny-sweep.yaml"
-    f.write_text(yaml.safe_dump({"name": "tiny", "base": str(TINY),
+    (tmp_path / "tiny_hopper.yaml").write_text(TINY.read_text())  # the base sits beside the sweep file
+    f.write_text(yaml.safe_dump({"name": "tiny", "base": "tiny_hopper.yaml",
                                  "grid": {"material.friction": values}, **extra}))
     return f
 

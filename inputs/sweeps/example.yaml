@@ -4,7 +4,7 @@
 #   granflow sweep inputs/sweeps/example.yaml --out runs --executor slurm --dry-run
 name: hopper-friction
 description: sliding friction and orifice size against discharge rate
-base:                      # a scene mapping, or a path relative to this file (e.g. ../hopper.yaml)
+base:                      # a scene mapping, or a scene file in this folder (e.g. my_hopper.yaml)
   name: sweep-hopper
   material:
     youngs_modulus: 5.0e6  # Pa (softened)
