@@ -10,10 +10,10 @@ NP    ?= 1
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
-.PHONY: setup demo test hopper tumbler report crosscheck bench bench-reader stability clean help
+.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-reader stability clean help
 
 help:   ## list the targets
-	@grep -E '^[a-z]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
+	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
 
 setup: $(VENV)/.installed /usr/bin/liggghts ## install LIGGGHTS (Debian) and the Python environment
 
@@ -41,6 +41,12 @@ crosscheck: setup ## default hopper and tumbler on LIGGGHTS and LAMMPS -> benchm
 
 stability: setup ## critical timestep per stiffness and stress scenes -> benchmarks/results/stability.*
 	$(PY) benchmarks/stability.py
+
+bench: setup ## run time against error: E real glass..1000x softer, dt 5-40 %, engines, ranks, output interval (hours to days) -> benchmarks/results/tradeoff.*
+	$(PY) benchmarks/tradeoff.py --grid full
+
+bench-quick: setup ## the same on a grid that fits ~40 min on 2 cores (reference 10x stiffer than the default scenes)
+	$(PY) benchmarks/tradeoff.py --grid quick
 
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis

@@ -17,12 +17,17 @@
 #   Fr 5e-2, 0.1   1.1 s each           ~  280 s each
 #   Fr 1e-2 at g 5, 25   1.1 s each     ~  280 s each
 #   Fr 1e-2, d = 1 mm    1.15 s         ~ 2310 s  (size check)
-#   total ~6300 s on one core, ~55 min with --jobs 2 (the Fr 1e-4 and the 1 mm
-#   points run side by side); without the 1 mm point ~35 min.
+#   total ~6300 s on one core, ~55 min with --jobs 2 (the 1 mm and the Fr 1e-4
+#   points start first, side by side); without the 1 mm point ~35 min.
 name: tumbler-froude
 description: drum dynamic angle of repose against Froude number at 1, 5 and 25 g
 base: tumbler_base.yaml
 points:
+  # longest first, so that a pool of 2 finishes them together (points are identified by
+  # content, not by order): the 1 mm size check (~2300 s) and Fr = 1e-4 (~1900 s)
+  # size check: the reference's 1 mm beads at Fr = 1e-2 (drum 6 d long)
+  - {geometry.froude: 1.0e-2, gravity: 1.0, run.rotate.spinup: 0.45, run.rotate.duration: 0.3, run.dump.interval: 0.03,
+     particles.diameter: 0.001, geometry.length: 0.006}
   - {geometry.froude: 1.0e-4, gravity: 1.0, run.rotate.spinup: 4.4, run.rotate.duration: 2.9, run.dump.interval: 0.29}
   - {geometry.froude: 1.0e-3, gravity: 1.0, run.rotate.spinup: 1.4, run.rotate.duration: 0.95, run.dump.interval: 0.095}
   - {geometry.froude: 1.0e-2, gravity: 1.0, run.rotate.spinup: 0.45, run.rotate.duration: 0.3, run.dump.interval: 0.03}
@@ -31,8 +36,5 @@ points:
   # the collapse on Fr: same Fr at 5 and 25 g (and 1 g above)
   - {geometry.froude: 1.0e-2, gravity: 5.0, run.rotate.spinup: 0.4, run.rotate.duration: 0.3, run.dump.interval: 0.03}
   - {geometry.froude: 1.0e-2, gravity: 25.0, run.rotate.spinup: 0.4, run.rotate.duration: 0.3, run.dump.interval: 0.03}
-  # size check: the reference's 1 mm beads at Fr = 1e-2 (drum 6 d long)
-  - {geometry.froude: 1.0e-2, gravity: 1.0, run.rotate.spinup: 0.45, run.rotate.duration: 0.3, run.dump.interval: 0.03,
-     particles.diameter: 0.001, geometry.length: 0.006}
 slurm:
   time: "02:00:00"

@@ -1,0 +1,527 @@
+"""Run time against error (issue 7) on the default hopper and tumbler scenes.
+
+    make bench         (python benchmarks/tradeoff.py --grid full)   hours to days: real-glass stiffness
+    make bench-quick   (python benchmarks/tradeoff.py --grid quick)  about 40 min on 2 cores
+
+Each knob is varied on its own around the scene's own settings: Young's modulus,
+timestep fraction (of the Rayleigh time), engine, MPI ranks and the output
+interval (hopper: massflow rows; drum: dump frames). The reference point is the
+stiffest modulus at the smallest timestep of the grid. Every point is a real
+granflow run (content-addressed under --out, so re-running the benchmark reuses
+finished points and continues an interrupted one).
+
+Per point: wall time of the engine, granflow's own time around it, particle-steps
+per second (from the engine's "Loop time" lines), the answer with its standard
+error and its error against the reference with the combined uncertainty. The
+hopper runs a fixed discharge with one common window (no early stop), so that
+every point measures the same thing. Writes benchmarks/results/tradeoff.{csv,md}
+and tradeoff.png (wall time against error, Pareto front marked); the early-stop
+saving and granflow's overhead go in the same report. Timings are figures, not
+test assertions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import platform
+import re
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+E_GLASS = 7.0e10  # Pa, soda-lime glass
+HOPPER_WINDOW = (0.25, 1.1)  # s of discharge common to every hopper point
+HOPPER_DISCHARGE = 1.15  # s simulated, fixed
+GOAL = {"hopper": 0.03, "tumbler": 1.0}  # fast profile: within 3 % of the rate, 1 deg of the angle
+GOAL_SPEEDUP = 10.0
+
+# Knobs varied one at a time around the scene's own settings. E in Pa, dt as a
+# fraction of the Rayleigh time, interval in s (hopper: record_interval; drum: dump interval).
+GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
+    "full": {
+        "hopper": {"E": [E_GLASS, E_GLASS / 10, E_GLASS / 100, E_GLASS / 1000, 5.0e6],
+                   "dt": [0.05, 0.10, 0.20, 0.40], "engine": ["liggghts", "lammps"], "np": [1, 2],
+                   "interval": [0.0025, 0.005, 0.02]},
+        "tumbler": {"E": [E_GLASS, E_GLASS / 10, E_GLASS / 100, E_GLASS / 1000, 5.0e6],
+                    "dt": [0.05, 0.10, 0.20, 0.40], "engine": ["liggghts", "lammps"], "np": [1, 2],
+                    "interval": [0.025, 0.05, 0.1]},
+    },
+    # What fits about 40 min on 2 cores: the reference is 10x stiffer than the
+    # default scene (not real glass) at 10 % of the Rayleigh time.
+    "quick": {
+        "hopper": {"E": [5.0e7, 5.0e6], "dt": [0.10, 0.20, 0.40], "engine": ["liggghts", "lammps"],
+                   "np": [1, 2], "interval": []},
+        "tumbler": {"E": [5.0e7, 5.0e6], "dt": [0.10, 0.40], "engine": ["liggghts"],
+                    "np": [1], "interval": [0.1]},
+    },
+}
+
+
+@dataclass(frozen=True)
+class Point:
+    kind: str
+    E: float
+    dt: float
+    engine: str = "liggghts"
+    np: int = 1
+    interval: float | None = None
+    tags: tuple[str, ...] = field(default=(), compare=False)
+
+    def label(self) -> str:
+        s = f"E={self.E:.3g} dt={self.dt:.0%} {self.engine}"
+        s += f" np={self.np}" if self.np > 1 else ""
+        s += f" interval={self.interval:g}s" if self.interval else ""
+        return s
+
+
+def points_for(kind: str, grid: dict[str, list[Any]], base_dt: float) -> list[Point]:
+    """Pure: the reference, then each knob varied on its own (duplicates dropped, order kept)."""
+    E_ref, dt_ref = max(grid["E"]), min(grid["dt"])
+    E0 = min(grid["E"])  # the production stiffness: the softest one in the grid
+    pts = [Point(kind, E_ref, dt_ref, tags=("reference",))]
+    pts += [Point(kind, E, base_dt, tags=("E",)) for E in grid["E"]]
+    pts += [Point(kind, E0, dt, tags=("dt",)) for dt in grid["dt"]]
+    pts += [Point(kind, E0, base_dt, engine=e, tags=("engine",)) for e in grid["engine"]]
+    pts += [Point(kind, E0, base_dt, np=n, tags=("np",)) for n in grid["np"]]
+    pts += [Point(kind, E0, base_dt, interval=i, tags=("interval",)) for i in grid["interval"]]
+    seen: dict[Point, Point] = {}
+    for p in pts:
+        if p in seen:
+            q = seen[p]
+            seen[p] = Point(q.kind, q.E, q.dt, q.engine, q.np, q.interval, q.tags + p.tags)
+        else:
+            seen[p] = p
+    return list(seen.values())
+
+
+def pareto(costs: list[float], errors: list[float]) -> list[bool]:
+    """Pure: True where no other point is at least as cheap and as accurate and better in one."""
+    out = []
+    for i, (c, e) in enumerate(zip(costs, errors)):
+        dominated = any((c2 <= c and e2 <= e) and (c2 < c or e2 < e)
+                        for j, (c2, e2) in enumerate(zip(costs, errors)) if j != i)
+        out.append(not dominated)
+    return out
+
+
+def choose_fast(rows: list[dict[str, Any]], bound: float, speedup: float) -> dict[str, Any] | None:
+    """Pure: the cheapest point within ``bound`` of the reference (|error| + 1 sigma) that is at
+    least ``speedup`` times cheaper; else the cheapest within the bound (caller reports the miss)."""
+    ref = next(r for r in rows if "reference" in r["tags"])
+    ok = [r for r in rows if r is not ref and r["abs_err"] + r["err_sigma"] <= bound]
+    if not ok:
+        return None
+    fast = [r for r in ok if r["cost_s"] * speedup <= ref["cost_s"]]
+    return min(fast or ok, key=lambda r: r["cost_s"])
+
+
+LOOP = re.compile(r"^Loop time of ([\d.eE+-]+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
+
+
+def loop_stats(run_dir: Path) -> tuple[float, float, int]:
+    """(engine loop seconds, particle-steps, procs) summed over every run command's Loop line."""
+    secs = psteps = 0.0
+    procs = 1
+    for log in sorted(run_dir.glob("log.*")):
+        for line in log.read_text(errors="replace").splitlines():
+            m = LOOP.match(line)
+            if m:
+                secs += float(m.group(1))
+                psteps += int(m.group(3)) * int(m.group(4))
+                procs = int(m.group(2))
+    return secs, psteps, procs
+
+
+def overhead(scene: Any, manifest: dict[str, Any], loop_s: float) -> dict[str, float]:
+    """granflow's own seconds around the engine's loop, in parts.
+
+    render: deck, meshes and plan, timed again here into a scratch folder; around: following
+    the log, the stability and early-stop checks, the analysis and the manifest (the
+    manifest's span minus the engine's wall time); engine_setup: the engine's time outside
+    its loops (start-up, mesh reading, the set-up of each chunked run command).
+    """
+    import tempfile
+
+    from granflow.pipeline import render
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.monotonic()
+        render(scene, Path(tmp) / "r")
+        render_s = time.monotonic() - t0
+    around = max(0.0, manifest["ended"] - manifest["started"] - manifest["wall_time_s"])
+    own = render_s + around
+    return {"render_s": render_s, "around_s": around, "granflow_s": own,
+            "granflow_fraction": own / loop_s if loop_s else float("nan"),
+            "engine_setup_s": max(0.0, manifest["wall_time_s"] - loop_s)}
+
+
+def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
+    """Particle-steps per second against particle count, from every complete single-rank
+    LIGGGHTS run under ``roots``: each run command's Loop line is one sample (hopper discharges
+    sweep the count down as particles leave). Median per logarithmic bin of the count."""
+    import json
+    import statistics
+
+    samples: list[tuple[int, float, str]] = []
+    for root in roots:
+        for man in Path(root).rglob("manifest.json"):
+            try:
+                m = json.loads(man.read_text())
+            except (OSError, ValueError):
+                continue
+            if m.get("status") != "complete" or m.get("np") != 1 or m.get("engine") != "liggghts":
+                continue
+            for log in man.parent.glob("log.*"):
+                for line in log.read_text(errors="replace").splitlines():
+                    g = LOOP.match(line)
+                    if g and int(g.group(3)) >= 200 and float(g.group(1)) > 0.2:
+                        n = int(g.group(4))
+                        samples.append((n, int(g.group(3)) * n / float(g.group(1)), m.get("kind", "")))
+    bins: dict[int, list[tuple[int, float, str]]] = {}
+    for s_ in samples:
+        bins.setdefault(round(4 * math.log10(s_[0])), []).append(s_)
+    out = []
+    for b in sorted(bins):
+        v = bins[b]
+        out.append({"n_particles": int(statistics.median(x[0] for x in v)),
+                    "psteps_per_s": statistics.median(x[1] for x in v),
+                    "q25": statistics.quantiles([x[1] for x in v], n=4)[0] if len(v) > 1 else v[0][1],
+                    "q75": statistics.quantiles([x[1] for x in v], n=4)[2] if len(v) > 1 else v[0][1],
+                    "samples": len(v), "kinds": " ".join(sorted({x[2] for x in v}))})
+    return out
+
+
+def scene_data(p: Point, seed: int | None) -> dict[str, Any]:
+    from granflow.scene import load_yaml
+
+    d = load_yaml(ROOT / "inputs" / f"{p.kind}.yaml")
+    d["engine"] = p.engine
+    d["material"]["youngs_modulus"] = p.E
+    d["run"]["timestep_fraction"] = p.dt
+    if seed is not None:
+        d["run"]["seed"] = seed
+    if p.kind == "hopper":
+        d["run"]["discharge"] = {"duration": HOPPER_DISCHARGE, "end_fraction": 0.0,
+                                 "record_interval": p.interval or 0.005, "target_rel_error": None}
+    elif p.interval:
+        d["run"]["dump"]["interval"] = p.interval
+    return d
+
+
+def measure(p: Point, seed: int | None, out: Path) -> dict[str, Any]:
+    """Run (or reuse) one grid point; its answer, timings and throughput."""
+    row: dict[str, Any] = {"kind": p.kind, "label": p.label(), "E_Pa": p.E, "dt_fraction": p.dt,
+                           "engine": p.engine, "np": p.np, "interval_s": p.interval or "",
+                           "tags": " ".join(p.tags), "seed": seed if seed is not None else ""}
+    return row | run_data(p.kind, scene_data(p, seed), p.np, out, p.label(), window=p.kind == "hopper")
+
+
+def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *, window: bool) -> dict[str, Any]:
+    """Run (or reuse) one scene mapping; a failed run gives a row without an answer."""
+    import warnings
+
+    from granflow.errors import GranflowError
+    from granflow.flowrate import flowrate_from_massflow
+    from granflow.pipeline import run_scene
+    from granflow.scene import scene_from_dict
+
+    unit = "g/s" if kind == "hopper" else "deg"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # timestep warnings above 20 %: the point of the benchmark
+        scene = scene_from_dict(data, source=label)
+        try:
+            r = run_scene(scene, out / f"np{np}", np=np, progress=False)
+        except GranflowError as e:
+            return {"value": None, "stderr": None, "unit": unit, "failed": str(e).splitlines()[0][:200],
+                    "cost_s": float("nan"), "psteps_per_s": float("nan"), "engine_wall_s": float("nan")}
+    m = r.manifest
+    loop_s, psteps, _ = loop_stats(r.run_dir)
+    row: dict[str, Any] = {"n_particles": m["results"].get("n_particles", ""),
+                           "engine_wall_s": m["wall_time_s"], "loop_s": loop_s,
+                           "psteps_per_s": psteps / loop_s if loop_s else float("nan"),
+                           "reused": r.reused, "run_dir": str(r.run_dir), "unit": unit, "failed": ""}
+    row.update(overhead(scene, m, loop_s))
+    row["cost_s"] = m["wall_time_s"] * np  # core-seconds
+    if kind == "hopper" and window:
+        w = flowrate_from_massflow(r.run_dir / "massflow.txt", window=HOPPER_WINDOW)
+        row.update(value=w.mass_rate_kg_s * 1e3, stderr=w.mass_rate_stderr_kg_s * 1e3)
+    elif kind == "hopper":
+        row.update(value=r.results["mass_rate_kg_s"] * 1e3, stderr=r.results["mass_rate_stderr_kg_s"] * 1e3)
+    else:
+        row.update(value=r.results.get("angle_deg"), stderr=r.results.get("angle_stderr_deg"),
+                   regime=r.results.get("regime"))
+    row["early_stop"] = (m.get("early_stop") or {}).get("reason", "")
+    return row
+
+
+def early_stop_pair(kind: str, out: Path) -> list[dict[str, Any]]:
+    """The default scene as shipped and the same scene run to its full length without early stopping."""
+    from granflow.scene import load_yaml
+
+    rows = []
+    for mode in ("early stop", "full length"):
+        d = load_yaml(ROOT / "inputs" / f"{kind}.yaml")
+        if kind == "hopper":
+            d["run"]["discharge"]["target_rel_error"] = 0.02 if mode == "early stop" else None
+        else:
+            d["run"].setdefault("rotate", {})["target_stderr_deg"] = 0.5 if mode == "early stop" else None
+        rows.append({"kind": kind, "label": f"default {kind}, {mode}"} |
+                    run_data(kind, d, 1, out, f"{kind} {mode}", window=False))
+    return rows
+
+
+def with_errors(rows: list[dict[str, Any]]) -> None:
+    """Add the error against the reference and its 1-sigma uncertainty (relative for the hopper)."""
+    ref = next(r for r in rows if "reference" in r["tags"])
+    for r in rows:
+        if r["value"] is None:
+            r.update(err=float("nan"), abs_err=float("inf"), err_sigma=float("nan"))
+            continue
+        if r["kind"] == "hopper":
+            err = r["value"] / ref["value"] - 1
+            sig = math.hypot(r["stderr"] / ref["value"], ref["stderr"] * r["value"] / ref["value"] ** 2)
+        else:
+            err = r["value"] - ref["value"]
+            sig = math.hypot(r["stderr"], ref["stderr"])
+        if r is ref:
+            err, sig = 0.0, 0.0
+        r.update(err=err, abs_err=abs(err), err_sigma=sig)
+
+
+def plot(rows_by_kind: dict[str, list[dict[str, Any]]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(rows_by_kind), figsize=(6 * len(rows_by_kind), 4.5), squeeze=False)
+    for ax, (kind, rows) in zip(axes[0], rows_by_kind.items()):
+        unit = "%" if kind == "hopper" else "deg"
+        scale = 100 if kind == "hopper" else 1
+        ok = [r for r in rows if math.isfinite(r["abs_err"])]
+        front = pareto([r["cost_s"] for r in ok], [r["abs_err"] for r in ok])
+        for r, f in zip(ok, front):
+            ax.errorbar(r["cost_s"], r["abs_err"] * scale, yerr=r["err_sigma"] * scale, fmt="o",
+                        color="C3" if f else "C0", ms=6 if f else 4, capsize=2)
+            ax.annotate(r["label"].replace(" liggghts", ""), (r["cost_s"], r["abs_err"] * scale),
+                        fontsize=6, xytext=(3, 3), textcoords="offset points")
+        fr = sorted((r for r, f in zip(ok, front) if f), key=lambda r: r["cost_s"])
+        ax.plot([r["cost_s"] for r in fr], [r["abs_err"] * scale for r in fr], "C3--", lw=1, label="Pareto front")
+        ax.axhline(GOAL[kind] * scale, color="grey", lw=0.8, ls=":", label=f"goal {GOAL[kind] * scale:g} {unit}")
+        ax.set_xscale("log")
+        ax.set_xlabel("cost [core-seconds of engine wall time]")
+        ax.set_ylabel(f"|error| against the reference [{unit}]")
+        ax.set_title(f"default {kind}")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def fmt(x: Any, spec: str) -> str:
+    return "" if x in ("", None) or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespace, version: str) -> str:
+    lines = ["# Run time against error\n",
+             f"`python benchmarks/tradeoff.py --grid {args.grid}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+             f"{platform.machine()} with {args.jobs} run(s) side by side; {version}.\n",
+             "Cost = engine wall time x ranks (core-seconds). The reference is the stiffest modulus at the smallest "
+             "timestep of this grid. Errors are against that reference, +/- the combined within-run standard errors "
+             "(1 sigma); one fill per point, so fill-to-fill scatter (about 2 % for the hopper rate, see "
+             "crosscheck.md) is not in the error bar.\n"]
+    for kind, rows in rows_by_kind.items():
+        ok = [r for r in rows if math.isfinite(r["abs_err"])]
+        front = dict(zip(map(id, ok), pareto([r["cost_s"] for r in ok], [r["abs_err"] for r in ok])))
+        ref = next(r for r in rows if "reference" in r["tags"])
+        unit = rows[0]["unit"]
+        lines += [f"\n## Default {kind}\n",
+                  f"| point | varied | {kind} answer [{unit}] | error | cost [core-s] | speed-up | particle-steps/s | granflow s | Pareto |",
+                  "|---|---|---|---|---:|---:|---:|---:|---|"]
+        for r in rows:
+            e = (f"{r['err']:+.1%} +/- {r['err_sigma']:.1%}" if kind == "hopper" else
+                 f"{r['err']:+.2f} +/- {r['err_sigma']:.2f}") if math.isfinite(r["abs_err"]) else "no answer"
+            lines.append(f"| {r['label']} | {r['tags']} | {fmt(r['value'], '.2f')} +/- {fmt(r['stderr'], '.2f')} | {e} | "
+                         f"{r['cost_s']:.0f} | {ref['cost_s'] / r['cost_s']:.1f} | {r['psteps_per_s']:.3g} | "
+                         f"{fmt(r['granflow_s'], '.1f')} | {'yes' if front.get(id(r)) else ''} |")
+        fast = choose_fast(rows, GOAL[kind], GOAL_SPEEDUP)
+        bound = f"{GOAL[kind]:.0%}" if kind == "hopper" else f"{GOAL[kind]:g} deg"
+        if fast is None:
+            lines.append(f"\nNo point is within {bound} of the reference (error + 1 sigma).")
+        else:
+            sp = ref["cost_s"] / fast["cost_s"]
+            verdict = "meets" if sp >= GOAL_SPEEDUP else "misses"
+            lines.append(f"\n**fast {kind}**: {fast['label']}: {sp:.1f}x cheaper than the reference, error "
+                         f"{fast['err']:+.3g} (+/- {fast['err_sigma']:.2g}); {verdict} the goal of {GOAL_SPEEDUP:g}x "
+                         f"within {bound}.")
+    return "\n".join(lines) + "\n"
+
+
+def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dict[str, Any]]],
+                   sizes: list[dict[str, Any]], startup_s: float) -> str:
+    lines = ["\n## Early stopping against a full-length run\n",
+             "The default scenes as shipped (hopper: stop once the rate's relative standard error is below 2 %; "
+             "drum: here with run.rotate.target_stderr_deg = 0.5) and the same scenes run to their full length.\n",
+             "| run | answer | engine wall s | stopped because |", "|---|---|---:|---|"]
+    for r in early:
+        ans = "failed: " + r["failed"] if r.get("failed") else f"{r['value']:.2f} +/- {r['stderr']:.2f} {r['unit']}"
+        lines.append(f"| {r['label']} | {ans} | {r['engine_wall_s']:.0f} | {r.get('early_stop', '') or 'full length'} |")
+    for kind in sorted({r["kind"] for r in early}):
+        pair = [r for r in early if r["kind"] == kind and not r.get("failed")]
+        if len(pair) == 2:
+            a, b = pair
+            z = (a["value"] - b["value"]) / math.hypot(a["stderr"], b["stderr"])
+            lines.append(f"\n{kind}: early stopping saves {1 - a['engine_wall_s'] / b['engine_wall_s']:.0%} of the "
+                         f"wall time; the answers differ by {z:+.1f} sigma.")
+    lines += ["\n## granflow's own overhead\n",
+              "Seconds granflow spends around the engine's loop, per run: rendering (deck, plan, meshes from the "
+              "cache), following the log with the stability and early-stop checks, the analysis and the manifest; "
+              f"plus the CLI's Python start-up ({startup_s:.2f} s, `python -m granflow --version`). The engine's own "
+              "time outside its loop (start-up, mesh reading, the set-up of each chunked `run`) is listed apart.\n",
+              "| run | engine loop s | granflow s | granflow / loop | with start-up | engine outside its loop s |",
+              "|---|---:|---:|---:|---:|---:|"]
+    for kind, rows in rows_by_kind.items():
+        for r in rows:
+            if r.get("failed") or not r.get("loop_s"):
+                continue
+            lines.append(f"| {kind}: {r['label']} | {r['loop_s']:.1f} | {r['granflow_s']:.2f} | "
+                         f"{r['granflow_fraction']:.2%} | {(r['granflow_s'] + startup_s) / r['loop_s']:.2%} | "
+                         f"{r['engine_setup_s']:.1f} |")
+    lines += ["\n## Cost against size\n",
+              "Particle-steps per second (one core, LIGGGHTS) against the particle count, from every run command "
+              "of the complete single-rank runs found (median and quartiles per bin; a hopper's discharge samples "
+              "each count from full to half). Linear cost means a flat line.\n",
+              "| particles | particle-steps/s | quartiles | samples | scenes |", "|---:|---:|---|---:|---|"]
+    for z in sizes:
+        lines.append(f"| {z['n_particles']} | {z['psteps_per_s']:.3g} | {z['q25']:.3g} - {z['q75']:.3g} | "
+                     f"{z['samples']} | {z['kinds']} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_sizes(sizes: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    n = [z["n_particles"] for z in sizes]
+    ax.errorbar(n, [z["psteps_per_s"] for z in sizes],
+                yerr=[[z["psteps_per_s"] - z["q25"] for z in sizes], [z["q75"] - z["psteps_per_s"] for z in sizes]],
+                fmt="o-", capsize=2)
+    ax.set_xscale("log")
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("particles")
+    ax.set_ylabel("particle-steps per second (1 core)")
+    ax.set_title("LIGGGHTS cost against size")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def estimate_s(kind: str, data: dict[str, Any]) -> float:
+    """Rough core-seconds of a run, for ordering the work (longest first): 2e6 particle-steps/s."""
+    import warnings
+
+    from granflow.plan import make_plan
+    from granflow.scene import scene_from_dict
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = scene_from_dict(data)
+    plan = make_plan(sc)
+    run = sc.run
+    t = 0.6 + (run.discharge.duration if kind == "hopper" else run.rotate.spinup + run.rotate.duration)
+    return plan.n_particles * t / plan.dt / 2e6 * (1.6 if sc.engine == "lammps" else 1.0)
+
+
+def _job(job: tuple[str, Any, Any]) -> Any:
+    what, a, b = job
+    return measure(a, b[0], b[1]) if what == "point" else early_stop_pair(a, b)
+
+
+def jobs_for(kinds: list[str], grid: str, seed: int | None, out: Path) -> tuple[list[tuple], list[tuple]]:
+    """(single-rank jobs longest first, multi-rank jobs) for a process pool; each job is picklable."""
+    from granflow.scene import load_yaml
+
+    single: list[tuple[float, tuple]] = []
+    multi: list[tuple] = []
+    for kind in kinds:
+        base_dt = load_yaml(ROOT / "inputs" / f"{kind}.yaml")["run"]["timestep_fraction"]
+        for p in points_for(kind, GRIDS[grid][kind], base_dt):
+            job = ("point", p, (seed, out))
+            if p.np > 1:
+                multi.append(job)
+            else:
+                single.append((estimate_s(kind, scene_data(p, seed)), job))
+        single.append((2 * estimate_s(kind, load_yaml(ROOT / "inputs" / f"{kind}.yaml")), ("early", kind, out)))
+    return [j for _, j in sorted(single, key=lambda x: -x[0])], multi
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--grid", choices=sorted(GRIDS), default="quick")
+    ap.add_argument("--kinds", nargs="+", choices=("hopper", "tumbler"), default=["hopper", "tumbler"])
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench", help="run directories (reused)")
+    ap.add_argument("--jobs", type=int, default=2, help="single-rank runs side by side (default 2)")
+    ap.add_argument("--seed", type=int, default=None, help="run.seed for every point (default: the scene's)")
+    ap.add_argument("--sizes-from", nargs="*", default=[],
+                    help="more run-directory roots to harvest for cost against size (runs/ is always read)")
+    ap.add_argument("--job", type=int, default=None, metavar="N",
+                    help="run only job N of the list (for an external scheduler) and exit")
+    args = ap.parse_args(argv)
+    if args.job is not None:
+        single, multi = jobs_for(args.kinds, args.grid, args.seed, args.out)
+        _job((single + multi)[args.job])
+        return 0
+    import json
+    import subprocess
+    from concurrent.futures import ProcessPoolExecutor
+
+    single, multi = jobs_for(args.kinds, args.grid, args.seed, args.out)
+    est = sum(estimate_s(j[1].kind, scene_data(j[1], args.seed)) for j in single + multi if j[0] == "point")
+    print(f"{len(single) + len(multi)} jobs, roughly {est / 60 / args.jobs:.0f} min on {args.jobs} cores "
+          "(finished points are reused)", flush=True)
+    done: dict[Any, Any] = {}
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        for job, res in zip(single, pool.map(_job, single)):
+            done[job[1]] = res
+            print(f"  done: {job[1].label() if job[0] == 'point' else job[1] + ' early stop'}", flush=True)
+    for job in multi:  # multi-rank runs alone, so that they have the cores to themselves
+        done[job[1]] = _job(job)
+        print(f"  done: {job[1].label()}", flush=True)
+    rows_by_kind: dict[str, list[dict[str, Any]]] = {}
+    for kind in args.kinds:
+        ordered = [done[j[1]] for j in single + multi if j[0] == "point" and j[1].kind == kind]
+        ordered.sort(key=lambda r: "reference" not in r["tags"])
+        with_errors(ordered)
+        rows_by_kind[kind] = ordered
+    early = [r for kind in args.kinds for r in done[kind]]
+    first = next(r for rows in rows_by_kind.values() for r in rows if r.get("run_dir"))
+    version = json.loads((Path(first["run_dir"]) / "manifest.json").read_text())["engine_version"]
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    allrows = [r for rows in rows_by_kind.values() for r in rows] + early
+    keys = list(dict.fromkeys(k for r in allrows for k in r))
+    with open(RESULTS / "tradeoff.csv", "w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=keys)
+        wr.writeheader()
+        wr.writerows(allrows)
+    sizes = throughput_by_size([ROOT / "runs"] + [Path(x) for x in args.sizes_from])
+    t0 = time.monotonic()
+    subprocess.run([sys.executable, "-m", "granflow", "--version"], capture_output=True, check=False)
+    startup_s = time.monotonic() - t0
+    text = report(rows_by_kind, args, version) + extra_sections(early, rows_by_kind, sizes, startup_s)
+    (RESULTS / "tradeoff.md").write_text(text)
+    plot(rows_by_kind, RESULTS / "tradeoff.png")
+    if sizes:
+        plot_sizes(sizes, RESULTS / "cost_vs_size.png")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
