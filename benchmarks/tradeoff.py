@@ -3,9 +3,10 @@
     make bench         (python benchmarks/tradeoff.py --grid full)   hours to days: real-glass stiffness
     make bench-quick   (python benchmarks/tradeoff.py --grid quick)  about 40 min on 2 cores
 
-Each knob is varied on its own around the scene's own settings: Young's modulus,
-timestep fraction (of the Rayleigh time), engine, MPI ranks and the output
-interval (hopper: massflow rows; drum: dump frames). The reference point is the
+Each knob is varied on its own: Young's modulus at the reference timestep
+fraction; then, at the production (softest) modulus, the timestep fraction (of
+the Rayleigh time), the engine, the MPI ranks and the output interval (hopper:
+massflow rows; drum: dump frames), at the scene's own timestep fraction. The reference point is the
 stiffest modulus at the smallest timestep of the grid. Every point is a real
 granflow run (content-addressed under --out, so re-running the benchmark reuses
 finished points and continues an interrupted one).
@@ -85,7 +86,7 @@ def points_for(kind: str, grid: dict[str, list[Any]], base_dt: float) -> list[Po
     E_ref, dt_ref = max(grid["E"]), min(grid["dt"])
     E0 = min(grid["E"])  # the production stiffness: the softest one in the grid
     pts = [Point(kind, E_ref, dt_ref, tags=("reference",))]
-    pts += [Point(kind, E, base_dt, tags=("E",)) for E in grid["E"]]
+    pts += [Point(kind, E, dt_ref, tags=("E",)) for E in grid["E"]]  # stiffness alone, at the reference dt
     pts += [Point(kind, E0, dt, tags=("dt",)) for dt in grid["dt"]]
     pts += [Point(kind, E0, base_dt, engine=e, tags=("engine",)) for e in grid["engine"]]
     pts += [Point(kind, E0, base_dt, np=n, tags=("np",)) for n in grid["np"]]

@@ -23,11 +23,12 @@ def test_grid_has_the_reference_first_and_each_knob_varied_alone() -> None:
     assert len(set(pts)) == len(pts)  # duplicates merged
     prod = t.Point("hopper", 5e6, 0.15)
     merged = next(p for p in pts if p == prod)
-    assert {"E", "engine", "np"} <= set(merged.tags)  # the production point is on three axes
+    assert {"engine", "np"} <= set(merged.tags)  # the production point is on two axes
     assert t.Point("hopper", 5e6, 0.15, np=2) in pts and t.Point("hopper", 5e6, 0.15, engine="lammps") in pts
-    assert t.Point("hopper", 5e6, 0.4) in pts and t.Point("hopper", 7e9, 0.15) in pts
+    assert t.Point("hopper", 5e6, 0.4) in pts and t.Point("hopper", 7e9, 0.05) in pts  # E at the ref dt
     assert t.Point("hopper", 5e6, 0.15, interval=0.1) in pts
-    assert len(pts) == 1 + 3 + 2 + 1 + 1 + 1  # ref, E x3, dt x2, lammps, np 2, interval
+    # ref (= E 7e10), E 7e9 and 5e6 at dt 5 % (= dt-axis 5 %), dt 40 %, the production point, lammps, np 2, interval
+    assert len(pts) == 1 + 2 + 1 + 1 + 1 + 1 + 1
 
 
 def test_pareto_front() -> None:
