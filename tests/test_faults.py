@@ -167,3 +167,25 @@ def test_edited_manifest_is_detected_and_never_silently_redone(tmp_path, tiny_ru
     with pytest.raises(RunDirError, match="manifest is unreadable"):
         run_scene(load_scene(SCENES / "tiny_hopper.yaml"), tmp_path, progress=False)
     assert (d / "massflow.txt").exists()  # nothing was cleared
+
+
+def test_truncated_dump_in_a_complete_run_is_named_and_never_silently_redone(tmp_path, tiny_runs):
+    """A dump frame cut short after the run (a copy interrupted, a disk error): verify and the next
+    run name the file; the analysis of the folder on its own skips the partial frame with a warning."""
+    from granflow.dumps import DumpSeries
+    from granflow.errors import GranflowError
+
+    d = tmp_path / tiny_runs["tumbler"].run_dir.name
+    shutil.copytree(tiny_runs["tumbler"].run_dir, d)
+    frames = sorted((d / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+    last = frames[-1]
+    text = last.read_bytes()
+    last.write_bytes(text[: len(text) // 2])
+    problems = rundir.verify(d)
+    assert any(last.name in p for p in problems), problems
+    with pytest.raises(GranflowError, match=last.name):
+        run_scene(load_scene(SCENES / "tiny_tumbler.yaml"), tmp_path, progress=False)
+    assert last.exists() and len(last.read_bytes()) == len(text) // 2  # nothing was cleared or redone
+    with pytest.warns(UserWarning, match="truncated last frame"):
+        series = DumpSeries([str(f) for f in frames])
+    assert len(series) == len(frames) - 1
