@@ -19,7 +19,7 @@ from . import __version__, geometry, paths, results, rundir
 from .deck import deck_context, render_deck
 from .errors import GranflowError
 from .earlystop import EarlyStop
-from .resume import find_checkpoint, prepare
+from .resume import CannotResume, find_checkpoint, prepare
 from .plan import Plan, make_plan
 from .engines.logwatch import LogFollower
 from .stability import StabilityWatch
@@ -75,7 +75,7 @@ def render(scene: Scene, dest: Path) -> Rendered:
     deck.write_text(render_deck(scene, ctx))
     if scene.geometry.kind == "tumbler":
         (dest / "dump").mkdir(exist_ok=True)
-    if plan.checkpoint_every and scene.engine == "liggghts":
+    if plan.checkpoint_every:
         (dest / "restart").mkdir(exist_ok=True)
     return Rendered(dest, deck, plan, meshes)
 
@@ -135,7 +135,15 @@ def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]
         names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
         same = render_deck(scene, deck_context(scene, plan, names)) == deck.read_text()
         if same and all((run_dir / n).exists() for n in names.values()):
-            ctx = prepare(scene, plan, run_dir, ck, LOG_NAME[scene.engine])
+            try:
+                ctx = prepare(scene, plan, run_dir, ck, LOG_NAME[scene.engine])
+            except CannotResume as err:
+                warnings.warn(f"{run_dir.name}: cannot resume ({err}); running it again from the start",
+                              EngineWarning, stacklevel=3)
+                ctx = None
+        else:
+            ctx = None
+        if ctx is not None:
             resume_deck = run_dir / f"in.resume{ck.parts + 1:03d}.{scene.engine}"
             resume_deck.write_text(render_deck(scene, deck_context(scene, plan, names, resume=ctx)))
             previous = json.loads((run_dir / "resumed.json").read_text()) if (run_dir / "resumed.json").exists() else []

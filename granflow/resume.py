@@ -27,7 +27,11 @@ class Checkpoint:
     file: str  # relative to the run directory
     marks: dict[str, str]
     parts: int  # earlier logs kept
-    extra: list[str]  # values printed with the checkpoint (hopper: discharged count)
+    extra: list[str]  # values printed with the checkpoint (hopper: LIGGGHTS discharged count; LAMMPS m0 n0)
+
+
+class CannotResume(Exception):
+    """A checkpoint exists but lacks what the resume deck needs: the run is done again."""
 
 
 def _logs(run_dir: Path, log_name: str) -> list[Path]:
@@ -59,32 +63,60 @@ def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
 
 def prepare(scene: Scene, plan: Plan, run_dir: Path, ck: Checkpoint, log_name: str) -> dict:
     """Keep the old log, cut outputs back to the checkpoint; returns the deck's ``resume`` context."""
+    ctx = resume_context(scene, plan, ck)  # raises CannotResume before anything is touched
     stem, ext = log_name.split(".", 1)
     cur = run_dir / log_name
     if cur.exists():
         cur.rename(run_dir / f"{stem}.part{ck.parts + 1:03d}.{ext}")
     (run_dir / "failed.json").unlink(missing_ok=True)
-    ctx = {"file": ck.file, "step": ck.step, "label": ck.label}
-    if isinstance(scene.geometry, Hopper):
-        if ck.label == "discharge":
-            s0 = int(ck.marks["discharge_start"])
-            _cut_massflow(run_dir / "massflow.txt", (ck.step - s0) * plan.dt)
-            count0 = int(float(ck.extra[0]))
-            done = (ck.step - s0) // plan.discharge_chunk
-            ctx.update(phase="discharge", s0=s0, count0=count0,
-                       chunks_left=max(1, plan.discharge_max_chunks - done))
-        else:
-            (run_dir / "massflow.txt").unlink(missing_ok=True)
-            ctx.update(phase="settled")
+    if ctx["phase"] == "discharge":
+        _cut_massflow(run_dir / "massflow.txt", (ck.step - ctx["s0"]) * plan.dt)
+    elif ctx["phase"] == "measure":
+        _cut_frames(run_dir / "dump", ck.step)
+    elif isinstance(scene.geometry, Hopper):
+        (run_dir / "massflow.txt").unlink(missing_ok=True)
     else:
-        if ck.label == "measure":
-            m0 = int(ck.marks["measure_start"])
-            _cut_frames(run_dir / "dump", ck.step)
-            done = (ck.step - m0) // plan.rotate_chunk
-            ctx.update(phase="measure", chunks_left=max(1, plan.rotate_max_chunks - done))
+        _cut_frames(run_dir / "dump", -1)
+    return ctx
+
+
+def resume_context(scene: Scene, plan: Plan, ck: Checkpoint) -> dict:
+    """The deck's ``resume`` context for a checkpoint; :class:`CannotResume` if the log lacks a value.
+
+    LIGGGHTS' restart keeps the massflow/mesh mass counter, so its hopper needs only the
+    discharged count (``count0``). LAMMPS counts discharged particles as m0 - mass(all) (+ those
+    below the outlet not yet deleted), so its hopper needs m0 and n0 of the discharge start,
+    printed with each checkpoint; its drum turns by omega (time - t_start), t_start from a MARK.
+    """
+    ctx: dict = {"file": ck.file, "step": ck.step, "label": ck.label}
+    lammps = scene.engine == "lammps"
+    try:
+        if isinstance(scene.geometry, Hopper):
+            if ck.label == "discharge":
+                s0 = int(ck.marks["discharge_start"])
+                done = (ck.step - s0) // plan.discharge_chunk
+                ctx.update(phase="discharge", s0=s0, chunks_left=max(1, plan.discharge_max_chunks - done))
+                if lammps:
+                    m0, n0 = float(ck.extra[0]), int(float(ck.extra[1]))
+                    ctx.update(m0=repr(m0), n0=n0)
+                else:
+                    ctx.update(count0=int(float(ck.extra[0])))
+            else:
+                ctx.update(phase="settled")
         else:
-            _cut_frames(run_dir / "dump", -1)
-            ctx.update(phase="settled")
+            if ck.label == "measure":
+                m0 = int(ck.marks["measure_start"])
+                done = (ck.step - m0) // plan.rotate_chunk
+                ctx.update(phase="measure", measure_start=m0,
+                           chunks_left=max(1, plan.rotate_max_chunks - done))
+                if lammps:
+                    t_start = ck.marks["rotate_start_time"]
+                    float(t_start)  # printed by LAMMPS: keep its digits, the deck's formula had them
+                    ctx.update(t_start=t_start)
+            else:
+                ctx.update(phase="settled")
+    except (KeyError, IndexError, ValueError) as err:
+        raise CannotResume(f"checkpoint {ck.file} (step {ck.step}) lacks {err} in the log") from None
     return ctx
 
 
