@@ -170,6 +170,7 @@ def render_into(data: dict, run_dir: Path):
     scene = scene_from_dict(as_lammps(data))
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "dump").mkdir(exist_ok=True)
+    (run_dir / "restart").mkdir(exist_ok=True)  # checkpoints, as granflow.pipeline.render makes it
     deck = run_dir / "in.lammps"
     deck.write_text(render_deck(scene, {**deck_context(scene), **lammps_context(scene)}))
     write_control(run_dir, False)  # the early-stop switch the deck includes (granflow.earlystop)
