@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import json
 import platform
+import shutil
 import socket
 import sys
 import time
@@ -19,7 +20,7 @@ from . import __version__, geometry, paths, results, rundir
 from .deck import deck_context, render_deck
 from .errors import GranflowError
 from .earlystop import EarlyStop
-from .resume import CannotResume, find_checkpoint, prepare
+from .resume import CannotResume, find_checkpoint, prepare, prune_checkpoints
 from .plan import Plan, make_plan
 from .engines.logwatch import LogFollower
 from .stability import StabilityWatch
@@ -179,6 +180,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
                 raise rundir.disk_full_error(run_dir)
             stability(state)
             stopper(state)
+            prune_checkpoints(run_dir, state.restarts)
         try:
             er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
                                  total_steps=_max_steps(rendered.plan, scene), progress=progress,
@@ -232,4 +234,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "results": res,
         }
         rundir.atomic_write_json(run_dir / rundir.MANIFEST, manifest)
+        # A complete run needs no checkpoints (they are not results, and ~N x 400 bytes each);
+        # removed only after the manifest, so a crash before it still resumes.
+        shutil.rmtree(run_dir / "restart", ignore_errors=True)
         return RunResult(run_dir, res, False, manifest)

@@ -42,6 +42,21 @@ def _logs(run_dir: Path, log_name: str) -> list[Path]:
     return parts + ([cur] if cur.exists() else [])
 
 
+def checkpoint_file(label: str, step: int) -> str:
+    """The restart file a deck writes for an announced checkpoint, relative to the run directory."""
+    return "restart/settled.bin" if label == "settled" else f"restart/{label}.{step}.bin"
+
+
+def prune_checkpoints(run_dir: Path, restarts: list[tuple[str, int, list[str]]], keep: int = 2) -> None:
+    """Delete the restart files of all but the newest ``keep`` checkpoints announced in a log.
+
+    A checkpoint is announced only after its file is written, so the newest one is whole;
+    one more is kept in case the disk lost the newest.
+    """
+    for label, step, _ in restarts[:-keep]:
+        (run_dir / checkpoint_file(label, step)).unlink(missing_ok=True)
+
+
 def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
     """The newest announced checkpoint whose restart file exists, or None."""
     marks: dict[str, str] = {}
@@ -54,7 +69,7 @@ def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
             marks.setdefault(k, v)
         found += st.restarts
     for label, step, extra in reversed(found):
-        rel = "restart/settled.bin" if label == "settled" else f"restart/{label}.{step}.bin"
+        rel = checkpoint_file(label, step)
         if (run_dir / rel).exists():
             n_parts = sum(1 for p in logs if PART.match(p.name))
             return Checkpoint(label, step, rel, marks, n_parts, extra)

@@ -189,3 +189,16 @@ def test_truncated_dump_in_a_complete_run_is_named_and_never_silently_redone(tmp
     with pytest.warns(UserWarning, match="truncated last frame"):
         series = DumpSeries([str(f) for f in frames])
     assert len(series) == len(frames) - 1
+
+
+def test_old_checkpoints_are_pruned_while_running_and_all_removed_when_complete(tmp_path):
+    from granflow.resume import checkpoint_file, prune_checkpoints
+
+    (tmp_path / "restart").mkdir()
+    announced = [("settled", 100, []), ("discharge", 200, ["5"]), ("discharge", 300, ["9"]), ("discharge", 400, ["12"])]
+    for label, step, _ in announced:
+        (tmp_path / checkpoint_file(label, step)).write_bytes(b"x")
+    prune_checkpoints(tmp_path, announced)
+    assert sorted(p.name for p in (tmp_path / "restart").iterdir()) == ["discharge.300.bin", "discharge.400.bin"]
+    prune_checkpoints(tmp_path, announced[:1])  # fewer than two announced: nothing goes
+    assert len(list((tmp_path / "restart").iterdir())) == 2

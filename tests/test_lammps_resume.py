@@ -89,7 +89,8 @@ def assert_resumed_not_rerun(r, d: Path, phase: str) -> int:
     assert r.manifest["resumed_from"] == resumed and len(resumed) == 1
     ck = resumed[0]
     assert ck["phase"] == phase and ck["deck"] == "in.resume001.lammps"
-    assert ck["file"] == f"restart/{phase}.{ck['step']}.bin" and (d / ck["file"]).exists()
+    assert ck["file"] == f"restart/{phase}.{ck['step']}.bin"
+    assert not (d / "restart").exists()  # checkpoints are removed once the run is complete
     deck = (d / ck["deck"]).read_text()
     assert f"read_restart    {ck['file']}" in deck and "create_box" not in deck
     log = (d / "log.lammps").read_text()

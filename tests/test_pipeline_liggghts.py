@@ -37,6 +37,7 @@ def test_hopper_run_directory_is_complete(tiny_runs):
     assert m["deck_sha256"] == rundir.sha256_file(d / "in.liggghts")
     assert rundir.verify(d) == []
     assert not r.reused
+    assert not (d / "restart").exists()  # checkpoints are not results: removed once complete
 
 
 def test_hopper_inserts_exactly_the_planned_count_and_counts_discharge(tiny_runs):
