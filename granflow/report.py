@@ -170,7 +170,7 @@ def collect(paths: Sequence[Path | str], *, runs_root: Path | str = "runs",
                                   f"({bad[0]}); finish the sweep or pass --allow-incomplete")
             if bad:
                 skipped[name] = bad
-            if not studies.get(name):
+            if not studies.get(name) and not allow_incomplete:
                 raise RunDirError(f"{path}: no point of this sweep is a complete run")
         elif path.is_dir() and ((path / rundir.MANIFEST).exists() or (path / rundir.SCENE_JSON).exists()
                                 or (path / rundir.FAILED).exists()):
