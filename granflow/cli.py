@@ -21,9 +21,14 @@ Run directories are named <kind>-<scene hash> under --out; a complete one is reu
 def _load(args: argparse.Namespace):
     from .scene import load_scene, load_yaml, scene_from_dict
 
-    if getattr(args, "engine", None):
+    if getattr(args, "engine", None) or getattr(args, "profile", None):
         data = load_yaml(Path(args.scene))
-        data["engine"] = args.engine
+        if args.engine:
+            data["engine"] = args.engine
+        if args.profile:
+            from .profiles import apply_profile
+
+            data = apply_profile(data, args.profile)
         return scene_from_dict(data, Path(args.scene).parent, source=str(args.scene))
     return load_scene(args.scene)
 
@@ -118,6 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_, description=help_)
         sp.add_argument("scene", help="scene file (YAML)")
         sp.add_argument("--engine", choices=["liggghts", "lammps"], help="override the scene's engine")
+        sp.add_argument("--profile", metavar="NAME",
+                        help="apply a speed/accuracy profile from inputs/profiles/NAME.yaml (e.g. fast: "
+                             "chosen by make bench-quick; see benchmarks/results/tradeoff.md)")
         return sp
 
     sp = scene_cmd("check", "validate a scene and print its derived numbers (nothing is run)")
