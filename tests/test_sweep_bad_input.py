@@ -17,13 +17,8 @@ import yaml
 
 from granflow import executors
 
-BASE: dict[str, Any] = {
-    "name": "tiny",
-    "material": {"youngs_modulus": 5e6, "poisson_ratio": 0.3, "density": 2500,
-                 "restitution": 0.5, "friction": 0.5},
-    "particles": {"diameter": 0.004, "count": 200},
-    "geometry": {"kind": "hopper", "silo_diameter": 0.04, "orifice_diameter": 0.016},
-}
+from test_sweep import BASE  # the same tiny base scene as the API-level sweep tests  # noqa: E402
+
 GRID = {"material.friction": [0.3, 0.5]}
 
 
