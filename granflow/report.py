@@ -408,8 +408,13 @@ def _beverloo_fit(st: Study, pts: list, ref: val.BeverlooReference) -> val.Bever
         st.notes.append("the Beverloo fit has 2 points: the line passes through both, so C's and k's errors "
                         "come from the rates' standard errors alone; use 3 or more orifices")
     for q, v, e, r in (("C", fit.c, fit.c_err, ref.c), ("k", fit.k, fit.k_err, ref.k)):
-        st.checks.append(Check(f"fitted {q} in the quoted range", f"{r.range[0]} to {r.range[1]}", _pm(v, e),
-                               _status(r.range[0] <= v <= r.range[1]), r.source, r.confidence))
+        if r.target is not None:
+            st.checks.append(Check(f"fitted {q} within the study target", f"{r.target[0]} to {r.target[1]}",
+                                   _pm(v, e), _status(r.target[0] <= v <= r.target[1]), r.target_source,
+                                   "assumed"))
+        else:
+            st.checks.append(Check(f"fitted {q} in the quoted range", f"{r.range[0]} to {r.range[1]}", _pm(v, e),
+                                   _status(r.range[0] <= v <= r.range[1]), r.source, r.confidence))
     return fit
 
 

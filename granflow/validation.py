@@ -56,6 +56,9 @@ class Value:
     source: str
     confidence: str
     range: tuple[float, float] | None = None
+    #: the study's pass band when it differs from the literature range (with its own source)
+    target: tuple[float, float] | None = None
+    target_source: str = ""
 
 
 @dataclass(frozen=True)
@@ -91,9 +94,12 @@ def _value(data: dict[str, Any], key: str, where: str) -> Value:
     conf = node["confidence"]
     if conf not in CONFIDENCES:
         raise ReferenceDataError(f"{where}: {key}.confidence: {conf!r} is not one of {', '.join(CONFIDENCES)}")
-    rng = node.get("range")
+    rng, tgt = node.get("range"), node.get("target")
+    if tgt is not None:
+        _need(node, "target_source", f"{where}: {key}")
     return Value(float(node["value"]), str(node["source"]), conf,
-                 None if rng is None else (float(rng[0]), float(rng[1])))
+                 None if rng is None else (float(rng[0]), float(rng[1])),
+                 None if tgt is None else (float(tgt[0]), float(tgt[1])), str(node.get("target_source", "")))
 
 
 def load_beverloo(path: Path | str | None = None) -> BeverlooReference:

@@ -257,7 +257,7 @@ def test_hopper_study_fits_c_and_k_and_flags_the_cone():
     c_val, c_err = (float(x) for x in c_txt.split(" ± "))
     assert abs(c_val - 0.60) < 1e-6 + c_err and abs(float(fit_table.rows[1][1].split(" ± ")[0]) - 1.6) < 1e-3
     status = {c.name: c.status for c in st.checks}
-    assert status["fitted C in the quoted range"] == "pass" and status["fitted k in the quoted range"] == "pass"
+    assert status["fitted C within the study target"] == "pass" and status["fitted k within the study target"] == "pass"
     cone_check = next(c for c in st.checks if c.name.startswith("cone factor"))
     assert cone_check.status == "pass" and "1.3" in cone_check.value  # 1.3 lies in the F band 1.21-1.58
     assert len(st.figures) == 2  # W vs D, W^(2/5) vs D (no massflow.txt for in-memory records)

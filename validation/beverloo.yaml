@@ -9,6 +9,8 @@ law: "W = C rho_b sqrt(g) (D - k d)^(5/2)"
 C:
   value: 0.58
   range: [0.55, 0.65]
+  target: [0.55, 0.65]       # the study's pass band for the fitted C
+  target_source: "granflow issue 5 (fitted C within 0.55-0.65)"
   source: "Nedderman, Tuzun, Savage & Houlsby 1982, Chem. Eng. Sci. 37:1597 (value); range as commonly quoted"
   confidence: recalled
   alternatives:
@@ -18,6 +20,8 @@ k:
   value: 1.5
   range: [1.3, 2.9]
   spheres_range: [1.4, 1.5]
+  target: [1.0, 2.0]         # the study's pass band for the fitted k (narrower at the top than the quoted range)
+  target_source: "granflow issue 5 (fitted k within 1.0-2.0)"
   source: "Nedderman, Tuzun, Savage & Houlsby 1982 (1.5 for spheres); range 1.3-2.9 as commonly quoted, up to 2.9 for sand"
   confidence: recalled
   alternatives:
