@@ -560,6 +560,7 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: val.DrumRe
         if p.reference_deg is not None:
             layer_ref = val.reference_angle_at(p.froude, ref.froude, ref.flowing_layer_d)[0]
         rows.append([r.label, _fmt(p.froude, ".3g"), _fmt(p.gravity_g, ".3g"), _fmt(d * 1e3 if d else None, ".3g"),
+                     _ends(r),
                      _pm(p.angle_deg, p.angle_err_deg, ".3g"), _pm(p.reference_deg, p.reference_err_deg, ".3g"),
                      _fmt(p.diff_deg, "+.2f"), _status(p.passed).upper(), str(r.results.get("regime") or "n/a"),
                      f"{_fmt(r.results.get('flowing_layer_d'), '.3g')} / {_fmt(layer_ref, '.3g')}"])
@@ -572,22 +573,22 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: val.DrumRe
             st.notes.append(f"{r.label}: {p.note}")
     if rows:
         st.tables.append(Table("Dynamic angle of repose against the reference",
-                               ["run", "Fr", "g [g0]", "d [mm]", "angle [deg]", "reference [deg]", "diff [deg]",
+                               ["run", "Fr", "g [g0]", "d [mm]", "ends", "angle [deg]", "reference [deg]", "diff [deg]",
                                 "within band", "regime", "flowing layer [d] run / ref"], rows,
                                "Reference interpolated linearly in log10(Fr) between the tabulated points "
                                "(no extrapolation)."))
-    by_d: dict[float, list[int]] = {}
-    for i, d in enumerate(diam):
-        by_d.setdefault(round(d or 0.0, 12), []).append(i)
+    by_d: dict[tuple[float, str], list[int]] = {}
+    for i, d in enumerate(diam):  # the collapse compares runs that differ in g (and omega) only
+        by_d.setdefault((round(d or 0.0, 12), _ends(usable[i])), []).append(i)
     crow = []
-    for d, idx in by_d.items():
+    for (d, ends), idx in by_d.items():
         groups = val.gravity_collapse([usable[i].results["froude"] for i in idx], [usable[i].gravity_g for i in idx],
                                       [usable[i].results["angle_deg"] for i in idx], ref.collapse_tolerance_deg)
         for grp in groups:
-            crow.append([_fmt(grp.froude, ".3g"), _fmt(d * 1e3, ".3g"), ", ".join(f"{g:g}" for g in grp.gravity_g),
+            crow.append([_fmt(grp.froude, ".3g"), _fmt(d * 1e3, ".3g"), ends, ", ".join(f"{g:g}" for g in grp.gravity_g),
                          ", ".join(f"{a:.2f}" for a in grp.angle_deg), f"{grp.spread_deg:.2f}",
                          _status(grp.passed).upper()])
-            st.checks.append(Check(f"collapse on Fr at Fr = {grp.froude:.3g} (d = {d * 1e3:.3g} mm)",
+            st.checks.append(Check(f"collapse on Fr at Fr = {grp.froude:.3g} (d = {d * 1e3:.3g} mm, {ends} ends)",
                                    f"max - min over g = {', '.join(f'{g:g}' for g in grp.gravity_g)} "
                                    f"<= {grp.tolerance_deg:g} deg", f"{grp.spread_deg:.2f} deg",
                                    _status(grp.passed),
@@ -595,7 +596,7 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: val.DrumRe
                                    "primary (qualitative); band assumed"))
     if crow:
         st.tables.append(Table("Collapse across gravity at one Froude number",
-                               ["Fr", "d [mm]", "g [g0]", "angles [deg]", "spread [deg]", "within band"], crow))
+                               ["Fr", "d [mm]", "ends", "g [g0]", "angles [deg]", "spread [deg]", "within band"], crow))
     else:
         st.checks.append(Check("collapse on Fr across gravity", "runs at >= 2 gravity levels at one Fr",
                                "no such runs", "n/a", "Brucks et al. 2007", "primary (qualitative)"))
@@ -650,6 +651,11 @@ def _setup_table(recs: list[RunRecord], ref_setup: dict[str, Any]) -> Table:
                  "by more than the band; see the study's scene files for why each was chosen.")
 
 
+def _ends(r: RunRecord) -> str:
+    """The drum's end walls (periodic, frictionless or rough), as the scene gives them."""
+    return str((r.scene.get("geometry") or {}).get("end_walls") or "rough")
+
+
 def _diameter(r: RunRecord) -> float | None:
     parts = r.scene.get("particles") or {}
     if parts.get("diameter"):
@@ -665,14 +671,14 @@ def _fig_angle_fr(recs: list[RunRecord], diam: list[float | None], ref: val.Drum
                 label="Sunday et al. 2020 (DEM, secondary)")
     ax.fill_between(ref.froude, ref.angle_deg - ref.angle_tolerance_deg, ref.angle_deg + ref.angle_tolerance_deg,
                     color="grey", alpha=0.15, label=f"±{ref.angle_tolerance_deg:g} deg band")
-    keys = sorted({(r.gravity_g, d or 0.0) for r, d in zip(recs, diam)})
+    keys = sorted({(r.gravity_g, d or 0.0, _ends(r)) for r, d in zip(recs, diam)})
     markers = "o^vD<>p*h"
-    for i, (g, d) in enumerate(keys):
-        sel = [r for r, dd in zip(recs, diam) if r.gravity_g == g and (dd or 0.0) == d]
+    for i, (g, d, ends) in enumerate(keys):
+        sel = [r for r, dd in zip(recs, diam) if r.gravity_g == g and (dd or 0.0) == d and _ends(r) == ends]
         sel.sort(key=lambda r: r.results["froude"])
         ax.errorbar([r.results["froude"] for r in sel], [r.results["angle_deg"] for r in sel],
                     yerr=[r.results.get("angle_stderr_deg") or 0.0 for r in sel], fmt=markers[i % len(markers)] + "-",
-                    color=f"C{i}", capsize=3, label=f"granflow, {g:g} g, d = {d * 1e3:.3g} mm")
+                    color=f"C{i}", capsize=3, label=f"granflow, {g:g} g, d = {d * 1e3:.3g} mm, {ends} ends")
     ax.set_xscale("log")
     ax.set_xlabel("Froude number Fr = omega^2 R / g")
     ax.set_ylabel("dynamic angle of repose [deg]")
