@@ -18,6 +18,7 @@
 #   Fr 1e-2 at g 5, 25   1.1 s each     ~  280 s each
 #   Fr 1e-2, d = 1 mm    1.15 s         ~ 2310 s  (size check)
 #   Fr 1e-3, 1e-2, 0.1 with rough end caps  ~ 700 + 300 + 280 s  (end-wall check)
+#   Fr 1e-2, rough end caps, rolling model epsd2  ~ 300 s  (rolling-model check)
 #   total ~6300 s on one core, ~55 min with --jobs 2 (the 1 mm and the Fr 1e-4
 #   points start first, side by side); without the 1 mm point ~35 min.
 name: tumbler-froude
@@ -42,6 +43,10 @@ points:
      geometry.end_walls: rough}
   - {geometry.froude: 1.0e-1, gravity: 1.0, run.rotate.spinup: 0.4, run.rotate.duration: 0.3, run.dump.interval: 0.03,
      geometry.end_walls: rough}
+  # rolling-model check: rough ends and LIGGGHTS' elastic-plastic spring-dashpot rolling
+  # model (epsd2) instead of the constant torque (cdt), same mu_r
+  - {geometry.froude: 1.0e-2, gravity: 1.0, run.rotate.spinup: 0.45, run.rotate.duration: 0.3, run.dump.interval: 0.03,
+     geometry.end_walls: rough, material.rolling_model: epsd2}
   # the collapse on Fr: same Fr at 5 and 25 g (and 1 g above)
   - {geometry.froude: 1.0e-2, gravity: 5.0, run.rotate.spinup: 0.4, run.rotate.duration: 0.3, run.dump.interval: 0.03}
   - {geometry.froude: 1.0e-2, gravity: 25.0, run.rotate.spinup: 0.4, run.rotate.duration: 0.3, run.dump.interval: 0.03}
