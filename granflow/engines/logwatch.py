@@ -34,6 +34,7 @@ class LogFollower:
         self.offset = 0
         self.state = LogState()
         self._partial = b""
+        self._warning: str | None = None  # a multi-line warning being read
 
     def poll(self) -> LogState:
         try:
@@ -54,6 +55,13 @@ class LogFollower:
         s = self.state
         if not line:
             return
+        if self._warning is not None:
+            # LIGGGHTS prints some warnings as a bare "WARNING:" and the text on tab-indented lines
+            if line.startswith("\t"):
+                self._warning += " " + line.strip()
+                return
+            self._add_warning(self._warning)
+            self._warning = None
         if line.startswith(("LIGGGHTS (Version", "LAMMPS (")) and not s.version:
             s.version = line.strip()
             return
@@ -61,8 +69,10 @@ class LogFollower:
             s.errors.append(line.strip())
             return
         if line.startswith("WARNING"):
-            if line.strip() not in s.warnings:
-                s.warnings.append(line.strip())
+            if line.strip().rstrip(":") == "WARNING":
+                self._warning = "WARNING:"
+            else:
+                self._add_warning(line.strip())
             return
         if line.startswith("GRANFLOW PHASE "):
             s.phase = line.split(None, 2)[2]
@@ -96,6 +106,10 @@ class LogFollower:
             s.step = int(tok[0])
         elif line.startswith("Loop time"):
             s.columns = []
+
+    def _add_warning(self, text: str) -> None:
+        if text not in self.state.warnings:
+            self.state.warnings.append(text)
 
 
 def _dedupe(names: list[str]) -> list[str]:

@@ -1,0 +1,43 @@
+"""The log follower: incremental reads, warnings (one-line and LIGGGHTS' multi-line form), thermo rows."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from granflow.engines.logwatch import LogFollower
+
+LOG = """LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26)
+WARNING: 
+\tThe contact model you specified is not located in any whitelist.
+\tBecause of this the model will be run in an unoptimized version.
+
+GRANFLOW PHASE fill
+Step Atoms KinEng
+       0        0            0
+WARNING: Particle insertion: Less insertions than requested (./src/fix_insert.cpp:814)
+     100       50    1.5e-06
+Loop time of 0.5 on 1 procs for 100 steps with 50 atoms
+"""
+
+
+def test_multi_line_warning_is_one_warning_with_its_text(tmp_path: Path) -> None:
+    p = tmp_path / "log.liggghts"
+    p.write_text(LOG)
+    st = LogFollower(p).poll()
+    assert st.warnings == [
+        "WARNING: The contact model you specified is not located in any whitelist. "
+        "Because of this the model will be run in an unoptimized version.",
+        "WARNING: Particle insertion: Less insertions than requested (./src/fix_insert.cpp:814)"]
+    assert [r["Step"] for _, r in st.rows] == [0.0, 100.0] and st.phase == "fill"
+
+
+def test_lines_arriving_in_pieces_give_the_same_state(tmp_path: Path) -> None:
+    p = tmp_path / "log.liggghts"
+    p.write_text("")
+    f = LogFollower(p)
+    for i in range(0, len(LOG), 7):
+        with open(p, "a") as fh:
+            fh.write(LOG[i:i + 7])
+        f.poll()
+    whole = LogFollower(p).poll()
+    assert f.state.warnings == whole.warnings and f.state.rows == whole.rows
