@@ -573,7 +573,7 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: val.DrumRe
             st.notes.append(f"{r.label}: {p.note}")
     if rows:
         st.tables.append(Table("Dynamic angle of repose against the reference",
-                               ["run", "Fr", "g [g0]", "d [mm]", "ends", "angle [deg]", "reference [deg]", "diff [deg]",
+                               ["run", "Fr", "g [g0]", "d [mm]", "ends (rolling model)", "angle [deg]", "reference [deg]", "diff [deg]",
                                 "within band", "regime", "flowing layer [d] run / ref"], rows,
                                "Reference interpolated linearly in log10(Fr) between the tabulated points "
                                "(no extrapolation)."))
@@ -588,7 +588,7 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: val.DrumRe
             crow.append([_fmt(grp.froude, ".3g"), _fmt(d * 1e3, ".3g"), ends, ", ".join(f"{g:g}" for g in grp.gravity_g),
                          ", ".join(f"{a:.2f}" for a in grp.angle_deg), f"{grp.spread_deg:.2f}",
                          _status(grp.passed).upper()])
-            st.checks.append(Check(f"collapse on Fr at Fr = {grp.froude:.3g} (d = {d * 1e3:.3g} mm, {ends} ends)",
+            st.checks.append(Check(f"collapse on Fr at Fr = {grp.froude:.3g} (d = {d * 1e3:.3g} mm, {ends})",
                                    f"max - min over g = {', '.join(f'{g:g}' for g in grp.gravity_g)} "
                                    f"<= {grp.tolerance_deg:g} deg", f"{grp.spread_deg:.2f} deg",
                                    _status(grp.passed),
@@ -596,7 +596,7 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: val.DrumRe
                                    "primary (qualitative); band assumed"))
     if crow:
         st.tables.append(Table("Collapse across gravity at one Froude number",
-                               ["Fr", "d [mm]", "ends", "g [g0]", "angles [deg]", "spread [deg]", "within band"], crow))
+                               ["Fr", "d [mm]", "ends (rolling model)", "g [g0]", "angles [deg]", "spread [deg]", "within band"], crow))
     else:
         st.checks.append(Check("collapse on Fr across gravity", "runs at >= 2 gravity levels at one Fr",
                                "no such runs", "n/a", "Brucks et al. 2007", "primary (qualitative)"))
@@ -652,8 +652,11 @@ def _setup_table(recs: list[RunRecord], ref_setup: dict[str, Any]) -> Table:
 
 
 def _ends(r: RunRecord) -> str:
-    """The drum's end walls (periodic, frictionless or rough), as the scene gives them."""
-    return str((r.scene.get("geometry") or {}).get("end_walls") or "rough")
+    """The drum's end walls (periodic, frictionless or rough), plus the rolling model where it is
+    not LIGGGHTS' constant-torque default: what, besides g, keeps two drum runs apart."""
+    ends = str((r.scene.get("geometry") or {}).get("end_walls") or "rough")
+    model = (r.scene.get("material") or {}).get("rolling_model")
+    return ends if model in (None, "cdt") else f"{ends}, {model} rolling"
 
 
 def _diameter(r: RunRecord) -> float | None:
@@ -678,7 +681,7 @@ def _fig_angle_fr(recs: list[RunRecord], diam: list[float | None], ref: val.Drum
         sel.sort(key=lambda r: r.results["froude"])
         ax.errorbar([r.results["froude"] for r in sel], [r.results["angle_deg"] for r in sel],
                     yerr=[r.results.get("angle_stderr_deg") or 0.0 for r in sel], fmt=markers[i % len(markers)] + "-",
-                    color=f"C{i}", capsize=3, label=f"granflow, {g:g} g, d = {d * 1e3:.3g} mm, {ends} ends")
+                    color=f"C{i}", capsize=3, label=f"granflow, {g:g} g, d = {d * 1e3:.3g} mm, {ends}")
     ax.set_xscale("log")
     ax.set_xlabel("Froude number Fr = omega^2 R / g")
     ax.set_ylabel("dynamic angle of repose [deg]")

@@ -10,8 +10,10 @@
 #   this is 8x cheaper; it may move the angle (fewer grains across the drum,
 #   relatively rougher wall): the sweep keeps one 1 mm point at Fr = 1e-2 to
 #   measure how much.
-# - the drum is 6 d long with periodic ends (no end caps: their friction would
-#   raise the angle; the reference drum is quasi-2D but rough-walled).
+# - the drum is 6 d long with periodic ends (no end caps). Measured since: the
+#   reference drum is quasi-2D between walls, and rough end caps raise the angle
+#   by 4-10 deg here (the rough-end points of tumbler_froude.yaml), so periodic ends
+#   were the wrong shortcut for this reference; see the README's drum table.
 # E is NOT softened further: at 25 g the bed pressure is ~11 kPa and the mean
 #   Hertz overlap ~1 % of the radius at 70 MPa; 7 MPa would give ~5 %.
 # The mono-sized beads (reference: 1.0 +/- 0.2 mm) may crystallise against the
