@@ -45,7 +45,7 @@ stability: setup ## critical timestep per stiffness and stress scenes -> benchma
 bench: setup ## run time against error: E real glass..1000x softer, dt 5-40 %, engines, ranks, output interval (hours to days) -> benchmarks/results/tradeoff.*
 	$(PY) benchmarks/tradeoff.py --grid full
 
-bench-quick: setup ## the same on a grid that fits ~40 min on 2 cores (reference 10x stiffer than the default scenes)
+bench-quick: setup ## the same on a grid that fits ~30 min on 2 cores (reference 10x stiffer than the default scenes)
 	$(PY) benchmarks/tradeoff.py --grid quick
 
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*

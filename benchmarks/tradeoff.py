@@ -1,7 +1,7 @@
 """Run time against error (issue 7) on the default hopper and tumbler scenes.
 
     make bench         (python benchmarks/tradeoff.py --grid full)   hours to days: real-glass stiffness
-    make bench-quick   (python benchmarks/tradeoff.py --grid quick)  about 40 min on 2 cores
+    make bench-quick   (python benchmarks/tradeoff.py --grid quick)  about 30 min on 2 cores
 
 Each knob is varied on its own: Young's modulus at the reference timestep
 fraction; then, at the production (softest) modulus, the timestep fraction (of
@@ -53,7 +53,7 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
                     "dt": [0.05, 0.10, 0.20, 0.40], "engine": ["liggghts", "lammps"], "np": [1, 2],
                     "interval": [0.025, 0.05, 0.1]},
     },
-    # What fits about 40 min on 2 cores: the reference is 10x stiffer than the
+    # What fits about 30 min on 2 cores: the reference is 10x stiffer than the
     # default scene (not real glass) at 10 % of the Rayleigh time.
     "quick": {
         "hopper": {"E": [5.0e7, 5.0e6], "dt": [0.10, 0.20, 0.40], "engine": ["liggghts", "lammps"],
@@ -179,9 +179,12 @@ def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
             if m.get("status") != "complete" or m.get("np") != 1 or m.get("engine") != "liggghts":
                 continue
             for log in man.parent.glob("log.*"):
+                filling = True  # insertion chunks (few contacts, a changing count) are left out
                 for line in log.read_text(errors="replace").splitlines():
+                    if line.startswith("GRANFLOW PHASE "):
+                        filling = line.split()[2] == "fill"
                     g = LOOP.match(line)
-                    if g and int(g.group(3)) >= 200 and float(g.group(1)) > 0.2:
+                    if g and not filling and int(g.group(3)) >= 200 and float(g.group(1)) > 0.2:
                         n = int(g.group(4))
                         samples.append((n, int(g.group(3)) * n / float(g.group(1)), m.get("kind", "")))
     bins: dict[int, list[tuple[int, float, str]]] = {}
@@ -353,7 +356,12 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
         fast = choose_fast(rows, GOAL[kind], GOAL_SPEEDUP)
         bound = f"{GOAL[kind]:.0%}" if kind == "hopper" else f"{GOAL[kind]:g} deg"
         if fast is None:
-            lines.append(f"\nNo point is within {bound} of the reference (error + 1 sigma).")
+            cheap = min((r for r in ok if front.get(id(r))), key=lambda r: r["cost_s"])
+            e = (f"{cheap['err']:+.1%} +/- {cheap['err_sigma']:.1%}" if kind == "hopper"
+                 else f"{cheap['err']:+.2f} +/- {cheap['err_sigma']:.2f} deg")
+            lines.append(f"\nNo point is shown to be within {bound} of the reference (|error| + 1 sigma). "
+                         f"Cheapest point on the Pareto front: {cheap['label']}, "
+                         f"{ref['cost_s'] / cheap['cost_s']:.1f}x cheaper, error {e}.")
         else:
             sp = ref["cost_s"] / fast["cost_s"]
             verdict = "meets" if sp >= GOAL_SPEEDUP else "misses"
