@@ -69,6 +69,7 @@ def test_bad_profile_files(home: Path, capsys: pytest.CaptureFixture[str]) -> No
     assert "run.timestep_fraction" in capsys.readouterr().err
 
 
+@pytest.mark.filterwarnings("ignore:.*timestep is .* of the Rayleigh time")  # fast is above 20 % on purpose
 def test_shipped_profiles_are_valid_for_the_default_scenes() -> None:
     from granflow.scene import load_yaml, scene_from_dict
 
