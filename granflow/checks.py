@@ -27,7 +27,7 @@ def check_scene(scene, source: str = "scene") -> None:
         raise SceneError(f"{source}: {key}: {msg}")
 
     mat, parts, run, geo = scene.material, scene.particles, scene.run, scene.geometry
-    d_max, d_min = parts.d_max, parts.d_min
+    d_max = parts.d_max
 
     # --- engine capabilities: refuse what an engine cannot honour
     if scene.engine == "liggghts":

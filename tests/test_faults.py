@@ -29,10 +29,11 @@ def start_run(scene_file: Path, out: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def wait_for_line(run_dir: Path, prefix: str, proc: subprocess.Popen, timeout: float = 120) -> None:
+def wait_for_line(run_dir: Path, prefix: str, proc: subprocess.Popen, timeout: float = 120,
+                  log_name: str = "log.liggghts") -> None:
     """Wait until the engine log has a line starting with ``prefix``."""
     t0 = time.monotonic()
-    log = run_dir / "log.liggghts"
+    log = run_dir / log_name
     while time.monotonic() - t0 < timeout:
         if log.exists() and any(ln.startswith(prefix) for ln in log.read_text(errors="replace").splitlines()):
             return

@@ -14,7 +14,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +27,7 @@ from granflow.pipeline import run_dir_for, run_scene
 from granflow.plan import make_plan
 from granflow.resume import CannotResume, Checkpoint, resume_context
 from granflow.scene import load_yaml, scene_from_dict
+from test_faults import start_run, wait_for_line  # the same helpers as the LIGGGHTS fault tests
 
 SCENES = Path(__file__).resolve().parent / "scenes"
 
@@ -54,21 +54,6 @@ def lammps_scene(kind: str) -> dict:
     return d
 
 
-def start_run(scene_file: Path, out: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "granflow", "run", str(scene_file), "--out", str(out), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def wait_for_line(log: Path, prefix: str, proc: subprocess.Popen, timeout: float = 300) -> None:
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        if log.exists() and any(ln.startswith(prefix) for ln in log.read_text(errors="replace").splitlines()):
-            return
-        assert proc.poll() is None, f"run ended before '{prefix}': {proc.communicate()}"
-        time.sleep(0.05)
-    raise AssertionError(f"no '{prefix}' within {timeout} s")
-
-
 def kill_mid_run(data: dict, tmp_path: Path, prefix: str) -> Path:
     """Start ``granflow run`` on the scene, SIGKILL it once the log has ``prefix``; the run directory."""
     f = tmp_path / "scene.yaml"
@@ -76,7 +61,7 @@ def kill_mid_run(data: dict, tmp_path: Path, prefix: str) -> Path:
     out = tmp_path / "runs"
     d = run_dir_for(scene_from_dict(data), out)
     proc = start_run(f, out)
-    wait_for_line(d / "log.lammps", prefix, proc)
+    wait_for_line(d, prefix, proc, timeout=300, log_name="log.lammps")
     os.kill(proc.pid, signal.SIGKILL)  # the engine runs inside this process
     proc.communicate(timeout=60)
     assert proc.returncode == -signal.SIGKILL
