@@ -170,23 +170,31 @@ def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
     import statistics
 
     samples: list[tuple[int, float, str]] = []
+    runs: list[tuple[Path, str]] = []
     for root in roots:
         for man in Path(root).rglob("manifest.json"):
             try:
                 m = json.loads(man.read_text())
             except (OSError, ValueError):
                 continue
-            if m.get("status") != "complete" or m.get("np") != 1 or m.get("engine") != "liggghts":
-                continue
-            for log in man.parent.glob("log.*"):
+            if m.get("status") == "complete" and m.get("np") == 1 and m.get("engine") == "liggghts":
+                runs.append((man.parent, m.get("kind", "")))
+        # the engine's speed does not depend on the analysis: a run whose engine finished
+        # its deck counts even if its numbers could not be measured (a short probe)
+        for failed in Path(root).rglob("failed.json"):
+            log = failed.parent / "log.liggghts"
+            if log.exists() and "GRANFLOW DONE" in log.read_text(errors="replace"):
+                runs.append((failed.parent, failed.parent.name.split("-")[0]))
+    for run_dir, kind in runs:
+            for log in run_dir.glob("log.*"):
                 filling = True  # insertion chunks (few contacts, a changing count) are left out
                 for line in log.read_text(errors="replace").splitlines():
                     if line.startswith("GRANFLOW PHASE "):
                         filling = line.split()[2] == "fill"
                     g = LOOP.match(line)
-                    if g and not filling and int(g.group(3)) >= 200 and float(g.group(1)) > 0.2:
+                    if g and not filling and g.group(2) == "1" and int(g.group(3)) >= 200 and float(g.group(1)) > 0.2:
                         n = int(g.group(4))
-                        samples.append((n, int(g.group(3)) * n / float(g.group(1)), m.get("kind", "")))
+                        samples.append((n, int(g.group(3)) * n / float(g.group(1)), kind))
     bins: dict[int, list[tuple[int, float, str]]] = {}
     for s_ in samples:
         bins.setdefault(round(4 * math.log10(s_[0])), []).append(s_)
@@ -403,8 +411,10 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
                          f"{r['engine_setup_s']:.1f} |")
     lines += ["\n## Cost against size\n",
               "Particle-steps per second (one core, LIGGGHTS) against the particle count, from every run command "
-              "of the complete single-rank runs found (median and quartiles per bin; a hopper's discharge samples "
-              "each count from full to half). Linear cost means a flat line.\n",
+              "after insertion of the single-rank runs found whose engine finished (median and quartiles per bin; a "
+              "hopper's discharge samples each count from full to half; the 100 000-particle probe, "
+              "benchmarks/scenes/size_100k.yaml, is short, so its bin mixes a still-falling bed with a dense one). "
+              "Linear cost means a flat line.\n",
               "| particles | particle-steps/s | quartiles | samples | scenes |", "|---:|---:|---|---:|---|"]
     for z in sizes:
         lines.append(f"| {z['n_particles']} | {z['psteps_per_s']:.3g} | {z['q25']:.3g} - {z['q75']:.3g} | "
