@@ -32,7 +32,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -125,17 +125,25 @@ def choose_fast(rows: list[dict[str, Any]], bound: float, speedup: float) -> dic
 LOOP = re.compile(r"^Loop time of ([\d.eE+-]+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
 
 
+def loop_lines(run_dir: Path) -> Iterator[tuple[float, int, int, int, str]]:
+    """(seconds, procs, steps, atoms, phase) of every engine "Loop time" line in a run's logs."""
+    for log in sorted(run_dir.glob("log.*")):
+        phase = ""
+        for line in log.read_text(errors="replace").splitlines():
+            if line.startswith("GRANFLOW PHASE "):
+                phase = line.split()[2]
+            m = LOOP.match(line)
+            if m:
+                yield float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4)), phase
+
+
 def loop_stats(run_dir: Path) -> tuple[float, float, int]:
     """(engine loop seconds, particle-steps, procs) summed over every run command's Loop line."""
     secs = psteps = 0.0
     procs = 1
-    for log in sorted(run_dir.glob("log.*")):
-        for line in log.read_text(errors="replace").splitlines():
-            m = LOOP.match(line)
-            if m:
-                secs += float(m.group(1))
-                psteps += int(m.group(3)) * int(m.group(4))
-                procs = int(m.group(2))
+    for sec, procs, steps, atoms, _ in loop_lines(run_dir):
+        secs += sec
+        psteps += steps * atoms
     return secs, psteps, procs
 
 
@@ -163,9 +171,10 @@ def overhead(scene: Any, manifest: dict[str, Any], loop_s: float) -> dict[str, f
 
 
 def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
-    """Particle-steps per second against particle count, from every complete single-rank
-    LIGGGHTS run under ``roots``: each run command's Loop line is one sample (hopper discharges
-    sweep the count down as particles leave). Median per logarithmic bin of the count."""
+    """Particle-steps per second against particle count, from every single-rank LIGGGHTS run
+    under ``roots`` whose engine finished: each run command's Loop line after insertion is one
+    sample (hopper discharges sweep the count down as particles leave). Median per
+    logarithmic bin of the count."""
     import json
     import statistics
 
@@ -186,15 +195,10 @@ def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
             if log.exists() and "GRANFLOW DONE" in log.read_text(errors="replace"):
                 runs.append((failed.parent, failed.parent.name.split("-")[0]))
     for run_dir, kind in runs:
-            for log in run_dir.glob("log.*"):
-                filling = True  # insertion chunks (few contacts, a changing count) are left out
-                for line in log.read_text(errors="replace").splitlines():
-                    if line.startswith("GRANFLOW PHASE "):
-                        filling = line.split()[2] == "fill"
-                    g = LOOP.match(line)
-                    if g and not filling and g.group(2) == "1" and int(g.group(3)) >= 200 and float(g.group(1)) > 0.2:
-                        n = int(g.group(4))
-                        samples.append((n, int(g.group(3)) * n / float(g.group(1)), kind))
+        for sec, procs, steps, atoms, phase in loop_lines(run_dir):
+            # insertion chunks (few contacts, a changing count) are left out
+            if phase not in ("", "fill") and procs == 1 and steps >= 200 and sec > 0.2:
+                samples.append((atoms, steps * atoms / sec, kind))
     bins: dict[int, list[tuple[int, float, str]]] = {}
     for s_ in samples:
         bins.setdefault(round(4 * math.log10(s_[0])), []).append(s_)
