@@ -22,6 +22,7 @@ from .errors import GranflowError
 from .earlystop import EarlyStop
 from .resume import CannotResume, find_checkpoint, prepare, prune_checkpoints
 from .plan import Plan, make_plan
+from .engines import EngineRun
 from .engines.logwatch import LogFollower
 from .stability import StabilityWatch
 from .scene import Scene
@@ -126,6 +127,41 @@ def _mark_failed(run_dir: Path, e: BaseException, started: float) -> None:
         pass
 
 
+ENGINE_DONE = "engine.json"
+
+
+def _record_engine(scene: Scene, run_dir: Path, er: EngineRun, early_stop: Any, started: float) -> None:
+    """Record a finished engine run with the checksums of what it wrote, so that a failed
+    analysis is redone on the next run without running the engine again."""
+    names = [DECK_NAME[scene.engine], LOG_NAME[scene.engine]] + results.output_files(scene, run_dir)
+    rundir.atomic_write_json(run_dir / ENGINE_DONE, {
+        "exit_status": er.exit_status, "wall_time_s": er.wall_time_s, "version": er.version,
+        "command": er.command, "warnings": er.warnings, "steps": er.steps, "early_stop": early_stop,
+        "started": started, "checksums": rundir.checksums(run_dir, names)})
+
+
+def _finished_engine(scene: Scene, run_dir: Path) -> tuple[Rendered, EngineRun, Any, float] | None:
+    """The engine run a failed analysis left behind, if its deck is this scene's and every
+    file it wrote is intact; else None (the run is redone or resumed as usual)."""
+    try:
+        rec = json.loads((run_dir / ENGINE_DONE).read_text())
+        sums = rundir.checksums(run_dir, list(rec["checksums"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    deck = run_dir / DECK_NAME[scene.engine]
+    plan = make_plan(scene)
+    meshes = {p.stem: p for p in (run_dir / "meshes").glob("*.stl")}
+    names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
+    if sums != rec["checksums"] or render_deck(scene, deck_context(scene, plan, names)) != deck.read_text():
+        return None
+    if set(results.output_files(scene, run_dir)) - set(rec["checksums"]):
+        return None  # outputs appeared that the engine did not record
+    er = EngineRun(exit_status=rec["exit_status"], wall_time_s=rec["wall_time_s"], version=rec["version"],
+                   command=rec["command"], log_path=run_dir / LOG_NAME[scene.engine],
+                   warnings=rec["warnings"], steps=rec["steps"])
+    return Rendered(run_dir, deck, plan, meshes), er, rec["early_stop"], rec["started"]
+
+
 def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]:
     """Render a fresh run, or a resume deck when an interrupted run left a usable checkpoint."""
     deck = run_dir / DECK_NAME[scene.engine]
@@ -169,9 +205,16 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             if problems:
                 raise GranflowError(problems[0] + "; move the run directory away to redo it")
             return RunResult(run_dir, rundir.read_results(run_dir), True, manifest)
-        rendered, resumed = _fresh_or_resume(scene, run_dir)
+        finished = _finished_engine(scene, run_dir)
+        if finished is not None:
+            # the engine finished before and only the analysis failed: analyse again
+            rendered, er, early_stop, started = finished
+            resumed = json.loads((run_dir / "resumed.json").read_text()) if (run_dir / "resumed.json").exists() else []
+            (run_dir / rundir.FAILED).unlink(missing_ok=True)
+        else:
+            rendered, resumed = _fresh_or_resume(scene, run_dir)
+            er, early_stop, started = None, None, time.time()
         engine = _engine(scene)
-        started = time.time()
         stopper = EarlyStop(scene, rendered.plan, run_dir)
         stability = StabilityWatch(scene, rendered.plan)
 
@@ -182,16 +225,19 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             stopper(state)
             prune_checkpoints(run_dir, state.restarts)
         try:
-            er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
-                                 total_steps=_max_steps(rendered.plan, scene), progress=progress,
-                                 timeout=timeout, watch=watch)
-            if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
-                raise rundir.disk_full_error(run_dir)  # the engine may have lost writes silently
-            stability(LogFollower(er.log_path).poll())  # rows printed after the last poll
+            if er is None:
+                er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],
+                                     total_steps=_max_steps(rendered.plan, scene), progress=progress,
+                                     timeout=timeout, watch=watch)
+                if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
+                    raise rundir.disk_full_error(run_dir)  # the engine may have lost writes silently
+                stability(LogFollower(er.log_path).poll())  # rows printed after the last poll
+                early_stop = stopper.stopped
+                (run_dir / "engine.txt").write_text(er.version + "\n")
+                _record_engine(scene, run_dir, er, early_stop, started)
             for w in er.warnings:
                 if not any(x in w for x in EXPECTED_WARNINGS):
                     warnings.warn(f"{scene.engine}: {w}", EngineWarning, stacklevel=2)
-            (run_dir / "engine.txt").write_text(er.version + "\n")
             t_an = time.monotonic()
             res = results.analyse(scene, rendered.plan, run_dir)
             analysis_s = time.monotonic() - t_an
@@ -220,7 +266,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "analysis_time_s": analysis_s,
             "steps": er.steps,
             "engine_warnings": er.warnings,
-            "early_stop": stopper.stopped,
+            "early_stop": early_stop,
             "resumed_from": resumed,
             "started": started,
             "ended": time.time(),

@@ -189,3 +189,49 @@ def test_error_printed_only_on_screen_before_abort_reaches_the_user(tmp_path):
     (tmp_path / "control.in").write_text("variable gf_stop equal 0\n")
     with pytest.raises(EngineError, match="random seeds"):
         liggghts.run_deck(r.deck, tmp_path, progress=False)
+
+
+def _mtime(p: Path) -> int:
+    return p.stat().st_mtime_ns
+
+
+def test_failed_analysis_is_redone_without_running_the_engine_again(tmp_path):
+    from granflow.scene import load_yaml, scene_from_dict
+
+    d = load_yaml(SCENES / "tiny_hopper.yaml")
+    d["run"]["discharge"] = {"duration": 0.02, "end_fraction": 0.0, "record_interval": 0.005}
+    scene = scene_from_dict(d)  # a discharge too short to hold a steady window
+    with pytest.raises(GranflowError) as first:
+        run_scene(scene, tmp_path, progress=False)
+    run_dir = run_dir_for(scene, tmp_path)
+    assert (run_dir / "engine.json").exists() and (run_dir / rundir.FAILED).exists()
+    assert not rundir.is_complete(run_dir)
+    log = run_dir / "log.liggghts"
+    before = _mtime(log)
+    with pytest.raises(GranflowError) as second:
+        run_scene(scene, tmp_path, progress=False)
+    assert str(second.value) == str(first.value)  # the same analysis, on the same engine output
+    assert _mtime(log) == before and not rundir.is_complete(run_dir)
+
+
+def test_reanalysis_reuses_an_intact_engine_run_and_redoes_an_altered_one(tmp_path, tiny_runs):
+    src = tiny_runs["hopper"].run_dir
+    scene = load_scene(SCENES / "tiny_hopper.yaml")
+    d = tmp_path / src.name
+    shutil.copytree(src, d)
+    for name in ("manifest.json", "results.json"):
+        (d / name).unlink()
+    rundir.atomic_write_json(d / rundir.FAILED, {"status": "failed", "error": "analysis bug"})
+    before = _mtime(d / "log.liggghts")
+    r = run_scene(scene, tmp_path, progress=False)
+    assert not r.reused and r.results == tiny_runs["hopper"].results
+    assert _mtime(d / "log.liggghts") == before and not (d / rundir.FAILED).exists()
+    assert r.manifest["wall_time_s"] == tiny_runs["hopper"].manifest["wall_time_s"]
+    assert rundir.verify(d) == []
+    # an engine output changed since the engine wrote it: the engine runs again
+    (d / "manifest.json").unlink()
+    with open(d / "massflow.txt", "a") as fh:
+        fh.write("# edited\n")
+    r2 = run_scene(scene, tmp_path, progress=False)
+    assert _mtime(d / "log.liggghts") != before and rundir.is_complete(d)
+    assert r2.manifest["wall_time_s"] != tiny_runs["hopper"].manifest["wall_time_s"]
