@@ -61,7 +61,19 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
         "tumbler": {"E": [5.0e7, 5.0e6], "dt": [0.10, 0.40], "engine": ["liggghts"],
                     "np": [1], "interval": [0.1]},
     },
+    # About an hour on 2 cores: stiffness convergence up to 100x the default scene (E = 500 MPa,
+    # 140x softer than glass) at 10 % of the Rayleigh time, the timestep down to 5 % at the
+    # default modulus, and fast candidates that combine a stiffer grain with a long step,
+    # replicated over fills ("replicas" seeds) so that fill-to-fill scatter is in their error bar.
+    "stiff": {
+        kind: {"reference": (5.0e8, 0.10), "E": [5.0e8, 5.0e7, 5.0e6], "dt": [0.05, 0.10, 0.20, 0.40],
+               "engine": [], "np": [], "interval": [], "extra": [(5.0e7, 0.40), (5.0e7, 0.20)],
+               "replicate": [(5.0e7, 0.40), (5.0e6, 0.40)], "replicas": 4}
+        for kind in ("hopper", "tumbler")
+    },
 }
+# Replicas after the scene's own seed (run.seed); LIGGGHTS derives its three prime seeds from each.
+REPLICA_SEEDS = (2, 3, 4, 5, 6, 7, 8)
 
 
 @dataclass(frozen=True)
@@ -73,6 +85,8 @@ class Point:
     np: int = 1
     interval: float | None = None
     tags: tuple[str, ...] = field(default=(), compare=False)
+    #: run.seed for this fill; None: the scene's own (or --seed)
+    seed: int | None = None
 
     def label(self) -> str:
         s = f"E={self.E:.3g} dt={self.dt:.0%} {self.engine}"
@@ -80,10 +94,15 @@ class Point:
         s += f" interval={self.interval:g}s" if self.interval else ""
         return s
 
+    def replica(self, seed: int | None) -> "Point":
+        return Point(self.kind, self.E, self.dt, self.engine, self.np, self.interval, self.tags, seed)
+
 
 def points_for(kind: str, grid: dict[str, list[Any]], base_dt: float) -> list[Point]:
-    """Pure: the reference, then each knob varied on its own (duplicates dropped, order kept)."""
-    E_ref, dt_ref = max(grid["E"]), min(grid["dt"])
+    """Pure: the reference, then each knob varied on its own, then the grid's combined candidates
+    ("extra": (E, dt) pairs); duplicates dropped, order kept. The reference is the grid's
+    "reference" (E, dt), by default the stiffest modulus at the smallest timestep."""
+    E_ref, dt_ref = grid.get("reference", (max(grid["E"]), min(grid["dt"])))
     E0 = min(grid["E"])  # the production stiffness: the softest one in the grid
     pts = [Point(kind, E_ref, dt_ref, tags=("reference",))]
     pts += [Point(kind, E, dt_ref, tags=("E",)) for E in grid["E"]]  # stiffness alone, at the reference dt
@@ -91,6 +110,7 @@ def points_for(kind: str, grid: dict[str, list[Any]], base_dt: float) -> list[Po
     pts += [Point(kind, E0, base_dt, engine=e, tags=("engine",)) for e in grid["engine"]]
     pts += [Point(kind, E0, base_dt, np=n, tags=("np",)) for n in grid["np"]]
     pts += [Point(kind, E0, base_dt, interval=i, tags=("interval",)) for i in grid["interval"]]
+    pts += [Point(kind, E, dt, tags=("E+dt",)) for E, dt in grid.get("extra", [])]
     seen: dict[Point, Point] = {}
     for p in pts:
         if p in seen:
@@ -220,6 +240,7 @@ def scene_data(p: Point, seed: int | None) -> dict[str, Any]:
     d["engine"] = p.engine
     d["material"]["youngs_modulus"] = p.E
     d["run"]["timestep_fraction"] = p.dt
+    seed = p.seed if p.seed is not None else seed
     if seed is not None:
         d["run"]["seed"] = seed
     if p.kind == "hopper":
@@ -234,7 +255,8 @@ def measure(p: Point, seed: int | None, out: Path) -> dict[str, Any]:
     """Run (or reuse) one grid point; its answer, timings and throughput."""
     row: dict[str, Any] = {"kind": p.kind, "label": p.label(), "E_Pa": p.E, "dt_fraction": p.dt,
                            "engine": p.engine, "np": p.np, "interval_s": p.interval or "",
-                           "tags": " ".join(p.tags), "seed": seed if seed is not None else ""}
+                           "tags": " ".join(p.tags),
+                           "seed": p.seed if p.seed is not None else (seed if seed is not None else "")}
     return row | run_data(p.kind, scene_data(p, seed), p.np, out, p.label(), window=p.kind == "hopper")
 
 
@@ -292,6 +314,50 @@ def early_stop_pair(kind: str, out: Path) -> list[dict[str, Any]]:
     return rows
 
 
+def combine_fills(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Pure: one row for a point run on several fills (seeds).
+
+    The answer is the mean over the fills that gave one; its standard error is the larger of
+    the fills' spread over sqrt(n) (which holds fill-to-fill scatter) and the combined
+    within-run errors over n. Costs and speeds are per run (the mean of the fills)."""
+    import statistics
+
+    good = [r for r in rows if r.get("value") is not None]
+    out = dict(rows[0])
+    out["fills"] = len(good)
+    out["fill_values"] = ";".join(f"{r['value']:.4g}" for r in good)
+    out["failed_fills"] = len(rows) - len(good)
+    if not good:
+        return out
+    n = len(good)
+    vals = [r["value"] for r in good]
+    within = math.sqrt(sum(r["stderr"] ** 2 for r in good)) / n
+    sd = statistics.stdev(vals) if n > 1 else float("nan")
+    out.update(value=statistics.fmean(vals), stderr=max(within, sd / math.sqrt(n)) if n > 1 else within,
+               fill_sd=sd, within_stderr=statistics.fmean(r["stderr"] for r in good), failed="")
+    for k in ("cost_s", "engine_wall_s", "loop_s", "psteps_per_s", "granflow_s", "granflow_fraction",
+              "render_s", "around_s", "engine_setup_s"):
+        if all(isinstance(r.get(k), (int, float)) for r in good):
+            out[k] = statistics.fmean(r[k] for r in good)
+    return out
+
+
+def fill_scatter(rows: list[dict[str, Any]]) -> float:
+    """Pure: fill-to-fill standard deviation beyond the within-run error, pooled over the
+    replicated rows (0 when none): sqrt(mean(max(0, sd^2 - within^2)))."""
+    ex = [max(0.0, r["fill_sd"] ** 2 - r["within_stderr"] ** 2) for r in rows
+          if r.get("fills", 1) > 1 and math.isfinite(r.get("fill_sd", float("nan")))]
+    return math.sqrt(sum(ex) / len(ex)) if ex else 0.0
+
+
+def add_fill_scatter(rows: list[dict[str, Any]], sigma_fill: float) -> None:
+    """Single-fill rows get the pooled fill-to-fill scatter added to their standard error."""
+    for r in rows:
+        if r.get("value") is not None and r.get("fills", 1) == 1 and sigma_fill > 0:
+            r["within_stderr"] = r["stderr"]
+            r["stderr"] = math.hypot(r["stderr"], sigma_fill)
+
+
 def with_errors(rows: list[dict[str, Any]]) -> None:
     """Add the error against the reference and its 1-sigma uncertainty (relative for the hopper)."""
     ref = next(r for r in rows if "reference" in r["tags"])
@@ -343,26 +409,36 @@ def fmt(x: Any, spec: str) -> str:
     return "" if x in ("", None) or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
 
-def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespace, version: str) -> str:
+def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespace, version: str,
+           scatter: dict[str, float] | None = None) -> str:
     lines = ["# Run time against error\n",
              f"`python benchmarks/tradeoff.py --grid {args.grid}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
              f"{platform.machine()} with {args.jobs} run(s) side by side; {version}.\n",
-             "Cost = engine wall time x ranks (core-seconds). The reference is the stiffest modulus at the smallest "
-             "timestep of this grid. Errors are against that reference, +/- the combined within-run standard errors "
-             "(1 sigma); one fill per point, so fill-to-fill scatter (about 2 % for the hopper rate, see "
-             "crosscheck.md) is not in the error bar.\n"]
+             "Cost = engine wall time x ranks (core-seconds) of one run. The reference is the grid's reference point "
+             "(its stiffest modulus, at its smallest timestep unless stated). Errors are against that reference, "
+             "+/- 1 sigma.\n"]
+    scatter = scatter or {}
+    if any(scatter.values()):
+        lines.append("Points marked with several fills were run from that many random fills (seeds); their answer "
+                     "is the mean and its error bar the larger of the fills' spread / sqrt(n) and the within-run "
+                     "errors. The fill-to-fill scatter beyond the within-run error, pooled over those points ("
+                     + ", ".join(f"{k}: {v:.3g} {'g/s' if k == 'hopper' else 'deg'}" for k, v in scatter.items())
+                     + "), is added to the error bar of every single-fill point, the reference included.\n")
+    else:
+        lines.append("One fill per point: the error bar is the combined within-run standard errors, so fill-to-fill "
+                     "scatter (about 2 % for the hopper rate, see crosscheck.md) is not in it.\n")
     for kind, rows in rows_by_kind.items():
         ok = [r for r in rows if math.isfinite(r["abs_err"])]
         front = dict(zip(map(id, ok), pareto([r["cost_s"] for r in ok], [r["abs_err"] for r in ok])))
         ref = next(r for r in rows if "reference" in r["tags"])
         unit = rows[0]["unit"]
         lines += [f"\n## Default {kind}\n",
-                  f"| point | varied | {kind} answer [{unit}] | error | cost [core-s] | speed-up | particle-steps/s | granflow s | Pareto |",
-                  "|---|---|---|---|---:|---:|---:|---:|---|"]
+                  f"| point | varied | fills | {kind} answer [{unit}] | error | cost [core-s] | speed-up | particle-steps/s | granflow s | Pareto |",
+                  "|---|---|---:|---|---|---:|---:|---:|---:|---|"]
         for r in rows:
             e = (f"{r['err']:+.1%} +/- {r['err_sigma']:.1%}" if kind == "hopper" else
                  f"{r['err']:+.2f} +/- {r['err_sigma']:.2f}") if math.isfinite(r["abs_err"]) else "no answer"
-            lines.append(f"| {r['label']} | {r['tags']} | {fmt(r['value'], '.2f')} +/- {fmt(r['stderr'], '.2f')} | {e} | "
+            lines.append(f"| {r['label']} | {r['tags']} | {r.get('fills', 1)} | {fmt(r['value'], '.2f')} +/- {fmt(r['stderr'], '.2f')} | {e} | "
                          f"{r['cost_s']:.0f} | {ref['cost_s'] / r['cost_s']:.1f} | {r['psteps_per_s']:.3g} | "
                          f"{fmt(r['granflow_s'], '.1f')} | {'yes' if front.get(id(r)) else ''} |")
         fast = choose_fast(rows, GOAL[kind], GOAL_SPEEDUP)
@@ -475,12 +551,17 @@ def jobs_for(kinds: list[str], grid: str, seed: int | None, out: Path) -> tuple[
     multi: list[tuple] = []
     for kind in kinds:
         base_dt = load_yaml(ROOT / "inputs" / f"{kind}.yaml")["run"]["timestep_fraction"]
-        for p in points_for(kind, GRIDS[grid][kind], base_dt):
-            job = ("point", p, (seed, out))
-            if p.np > 1:
-                multi.append(job)
-            else:
-                single.append((estimate_s(kind, scene_data(p, seed)), job))
+        g = GRIDS[grid][kind]
+        for p in points_for(kind, g, base_dt):
+            fills = [p]
+            if (p.E, p.dt) in g.get("replicate", []) and p.engine == "liggghts" and p.np == 1:
+                fills += [p.replica(s) for s in REPLICA_SEEDS[: g["replicas"] - 1]]
+            for q in fills:
+                job = ("point", q, (seed, out))
+                if q.np > 1:
+                    multi.append(job)
+                else:
+                    single.append((estimate_s(kind, scene_data(q, seed)), job))
         single.append((2 * estimate_s(kind, load_yaml(ROOT / "inputs" / f"{kind}.yaml")), ("early", kind, out)))
     return [j for _, j in sorted(single, key=lambda x: -x[0])], multi
 
@@ -518,9 +599,16 @@ def main(argv: list[str] | None = None) -> int:
         done[job[1]] = _job(job)
         print(f"  done: {job[1].label()}", flush=True)
     rows_by_kind: dict[str, list[dict[str, Any]]] = {}
+    scatter: dict[str, float] = {}
     for kind in args.kinds:
-        ordered = [done[j[1]] for j in single + multi if j[0] == "point" and j[1].kind == kind]
+        fills: dict[Point, list[dict[str, Any]]] = {}
+        for j in single + multi:
+            if j[0] == "point" and j[1].kind == kind:
+                fills.setdefault(j[1].replica(None), []).append(done[j[1]])  # type: ignore[arg-type]
+        ordered = [combine_fills(v) for v in fills.values()]
         ordered.sort(key=lambda r: "reference" not in r["tags"])
+        scatter[kind] = fill_scatter(ordered)
+        add_fill_scatter(ordered, scatter[kind])
         with_errors(ordered)
         rows_by_kind[kind] = ordered
     early = [r for kind in args.kinds for r in done[kind]]
@@ -529,7 +617,8 @@ def main(argv: list[str] | None = None) -> int:
     RESULTS.mkdir(parents=True, exist_ok=True)
     allrows = [r for rows in rows_by_kind.values() for r in rows] + early
     keys = list(dict.fromkeys(k for r in allrows for k in r))
-    with open(RESULTS / "tradeoff.csv", "w", newline="") as fh:
+    stem = "tradeoff" if args.grid == "quick" else f"tradeoff_{args.grid}"
+    with open(RESULTS / f"{stem}.csv", "w", newline="") as fh:
         wr = csv.DictWriter(fh, fieldnames=keys)
         wr.writeheader()
         wr.writerows(allrows)
@@ -537,9 +626,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     subprocess.run([sys.executable, "-m", "granflow", "--version"], capture_output=True, check=False)
     startup_s = time.monotonic() - t0
-    text = report(rows_by_kind, args, version) + extra_sections(early, rows_by_kind, sizes, startup_s)
-    (RESULTS / "tradeoff.md").write_text(text)
-    plot(rows_by_kind, RESULTS / "tradeoff.png")
+    text = report(rows_by_kind, args, version, scatter) + extra_sections(early, rows_by_kind, sizes, startup_s)
+    (RESULTS / f"{stem}.md").write_text(text)
+    plot(rows_by_kind, RESULTS / f"{stem}.png")
     if sizes:
         plot_sizes(sizes, RESULTS / "cost_vs_size.png")
     print(text)

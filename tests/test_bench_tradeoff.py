@@ -76,3 +76,47 @@ def test_quick_grid_scenes_are_valid_and_the_reference_is_the_costliest() -> Non
         pts = t.points_for(kind, grid, base_dt=0.15)
         est = {p: t.estimate_s(kind, t.scene_data(p, None)) for p in pts}
         assert max(est, key=est.get) == pts[0]
+
+
+def test_an_explicit_reference_and_combined_candidates() -> None:
+    grid = t.GRIDS["stiff"]["hopper"]
+    pts = t.points_for("hopper", grid, base_dt=0.15)
+    assert (pts[0].E, pts[0].dt) == (5e8, 0.10) and "reference" in pts[0].tags
+    assert t.Point("hopper", 5e6, 0.05) in pts  # the timestep axis goes below the reference's
+    assert t.Point("hopper", 5e7, 0.40) in pts  # a stiffer grain at a long step, both knobs at once
+    assert not any(p.engine == "lammps" or p.np > 1 for p in pts)
+
+
+def test_replicated_points_run_on_distinct_seeds(tmp_path: Path) -> None:
+    single, multi = t.jobs_for(["tumbler"], "stiff", None, tmp_path)
+    pts = [j[1] for j in single + multi if j[0] == "point"]
+    reps = [p for p in pts if (p.E, p.dt) == (5e7, 0.40)]
+    assert len(reps) == t.GRIDS["stiff"]["tumbler"]["replicas"]
+    assert len({p.seed for p in reps}) == len(reps) and reps[0].seed is None  # the scene's own fill first
+    seeds = {t.scene_data(p, None)["run"].get("seed") for p in reps}
+    assert len(seeds) == len(reps)
+    assert len([p for p in pts if (p.E, p.dt) == (5e8, 0.10)]) == 1  # the costly reference: one fill
+
+
+def test_fills_combine_into_a_mean_with_the_larger_error() -> None:
+    rows = [{"kind": "hopper", "value": v, "stderr": 0.1, "cost_s": c, "tags": "dt"}
+            for v, c in ((10.0, 100), (11.0, 120), (12.0, 110))]
+    r = t.combine_fills(rows)
+    assert r["value"] == pytest.approx(11.0) and r["fills"] == 3 and r["cost_s"] == pytest.approx(110)
+    assert r["stderr"] == pytest.approx(1.0 / math.sqrt(3))  # the spread dominates 0.1 / sqrt(3)
+    quiet = t.combine_fills([dict(x, value=10.0, stderr=0.5) for x in rows])
+    assert quiet["stderr"] == pytest.approx(0.5 / math.sqrt(3))  # identical fills: the within-run error
+    broken = t.combine_fills([rows[0], dict(rows[1], value=None, stderr=None)])
+    assert broken["fills"] == 1 and broken["failed_fills"] == 1 and broken["value"] == 10.0
+
+
+def test_fill_scatter_is_pooled_and_added_to_single_fill_points() -> None:
+    rep = t.combine_fills([{"kind": "tumbler", "value": v, "stderr": 0.3, "cost_s": 1, "tags": "dt"}
+                           for v in (38.0, 39.0, 40.0, 39.0)])
+    sigma = t.fill_scatter([rep])
+    assert sigma == pytest.approx(math.sqrt(rep["fill_sd"] ** 2 - 0.09))
+    single = {"kind": "tumbler", "value": 39.5, "stderr": 0.4, "cost_s": 10, "tags": "reference", "fills": 1}
+    t.add_fill_scatter([single, rep], sigma)
+    assert single["stderr"] == pytest.approx(math.hypot(0.4, sigma))
+    assert rep["stderr"] == pytest.approx(rep["fill_sd"] / 2)  # replicated: unchanged
+    assert t.fill_scatter([single]) == 0.0
