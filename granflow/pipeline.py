@@ -217,13 +217,14 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
         engine = _engine(scene)
         stopper = EarlyStop(scene, rendered.plan, run_dir)
         stability = StabilityWatch(scene, rendered.plan)
+        pruned: set[tuple[str, int]] = set()
 
         def watch(state) -> None:
             if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
                 raise rundir.disk_full_error(run_dir)
             stability(state)
             stopper(state)
-            prune_checkpoints(run_dir, state.restarts)
+            prune_checkpoints(run_dir, state.restarts, done=pruned)
         try:
             if er is None:
                 er = engine.run_deck(rendered.deck, run_dir, np=np, log_name=LOG_NAME[scene.engine],

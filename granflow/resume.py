@@ -47,14 +47,20 @@ def checkpoint_file(label: str, step: int) -> str:
     return "restart/settled.bin" if label == "settled" else f"restart/{label}.{step}.bin"
 
 
-def prune_checkpoints(run_dir: Path, restarts: list[tuple[str, int, list[str]]], keep: int = 2) -> None:
+def prune_checkpoints(run_dir: Path, restarts: list[tuple[str, int, list[str]]], keep: int = 2,
+                      done: set[tuple[str, int]] | None = None) -> None:
     """Delete the restart files of all but the newest ``keep`` checkpoints announced in a log.
 
     A checkpoint is announced only after its file is written, so the newest one is whole;
-    one more is kept in case the disk lost the newest.
+    one more is kept in case the disk lost the newest. ``done``, kept by the caller across
+    polls of one run, remembers the checkpoints already deleted.
     """
     for label, step, _ in restarts[:-keep]:
+        if done is not None and (label, step) in done:
+            continue
         (run_dir / checkpoint_file(label, step)).unlink(missing_ok=True)
+        if done is not None:
+            done.add((label, step))
 
 
 def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
@@ -83,6 +89,9 @@ def prepare(scene: Scene, plan: Plan, run_dir: Path, ck: Checkpoint, log_name: s
     cur = run_dir / log_name
     if cur.exists():
         cur.rename(run_dir / f"{stem}.part{ck.parts + 1:03d}.{ext}")
+    out = run_dir / "stdout.txt"
+    if out.exists():  # the screen of the interrupted attempt (MPI and engine messages) is kept too
+        out.rename(run_dir / f"stdout.part{ck.parts + 1:03d}.txt")
     (run_dir / "failed.json").unlink(missing_ok=True)
     if ctx["phase"] == "discharge":
         _cut_massflow(run_dir / "massflow.txt", (ck.step - ctx["s0"]) * plan.dt)

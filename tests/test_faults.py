@@ -70,6 +70,7 @@ def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_p
     r = run_scene(load_scene(scene_file), out, progress=False)
     assert not r.reused and r.manifest["resumed_from"][0]["phase"] == "discharge"
     assert (d / "log.part001.liggghts").exists()  # the interrupted attempt's log is kept
+    assert (d / "stdout.part001.txt").stat().st_size > 0  # and its screen output
     # The hopper restart restores the full state: the joined table equals the uninterrupted one.
     np.testing.assert_allclose(table(d / "massflow.txt"), table(ref.run_dir / "massflow.txt"), rtol=1e-12)
     w, e = r.results["mass_rate_kg_s"], r.results["mass_rate_stderr_kg_s"]
@@ -203,3 +204,10 @@ def test_old_checkpoints_are_pruned_while_running_and_all_removed_when_complete(
     assert sorted(p.name for p in (tmp_path / "restart").iterdir()) == ["discharge.300.bin", "discharge.400.bin"]
     prune_checkpoints(tmp_path, announced[:1])  # fewer than two announced: nothing goes
     assert len(list((tmp_path / "restart").iterdir())) == 2
+    done: set = set()
+    prune_checkpoints(tmp_path, announced[:3], done=done)
+    assert done == {("settled", 100)} and not (tmp_path / "restart" / "discharge.200.bin").exists()
+    (tmp_path / checkpoint_file("settled", 100)).write_bytes(b"x")  # remembered: not looked at again
+    prune_checkpoints(tmp_path, announced, done=done)
+    assert done == {("settled", 100), ("discharge", 200)}
+    assert (tmp_path / "restart" / "settled.bin").exists()
