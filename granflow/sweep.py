@@ -480,6 +480,36 @@ class Sweep:
                 f"{st.count('failed')} failed, {st.count('missing')} missing ({self.dir})")
 
 
+def stale_sweep_dirs(sweep: Sweep) -> list[Path]:
+    """Folders of earlier versions of this sweep (same name, another point list) under
+    ``<out>/sweeps``; their run directories are shared and are not among them."""
+    root = sweep.out_root / "sweeps"
+    pat = re.compile(re.escape(sweep.spec.name) + r"-[0-9a-f]{8}")
+    out = []
+    for d in sorted(root.glob(f"{sweep.spec.name}-*")):
+        if d == sweep.dir or not d.is_dir() or d.is_symlink() or not pat.fullmatch(d.name):
+            continue
+        try:
+            if json.loads((d / "points.json").read_text()).get("sweep") != sweep.spec.name:
+                continue
+        except (OSError, ValueError, AttributeError):
+            continue  # not a folder granflow wrote: left alone
+        out.append(d)
+    return out
+
+
+def prune(sweep: Sweep, *, dry_run: bool = False) -> list[Path]:
+    """Remove (or with ``dry_run`` only list) the folders of earlier versions of this sweep."""
+    import shutil
+
+    stale = stale_sweep_dirs(sweep)
+    for d in stale:
+        if not dry_run:
+            shutil.rmtree(d)
+        print(f"{'would remove' if dry_run else 'removed'} {d} (an earlier version of this sweep)", flush=True)
+    return stale
+
+
 def _spec_dict(spec: SweepSpec) -> dict[str, Any]:
     return {"name": spec.name, "base": spec.base, "grid": spec.grid, "zip": spec.zip,
             "points": spec.points, "repeats": spec.repeats}
@@ -589,6 +619,10 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     p.add_argument("--no-follow", action="store_true",
                    help="slurm: submit and return; re-run the command later to collect")
     p.add_argument("--poll", type=float, default=5.0, help="slurm: seconds between squeue polls (default 5)")
+    p.add_argument("--prune", action="store_true",
+                   help="remove the sweeps/<name>-<hash>/ folders that earlier versions of this sweep file "
+                        "left (point lists, status, logs, tables; the shared run directories stay); "
+                        "with --dry-run, only list them")
     p.set_defaults(func=main)
     return p
 
@@ -604,6 +638,8 @@ def main(args: argparse.Namespace) -> int:
     spec = load_sweep(args.sweep_file)
     sweep = build_sweep(spec, Path(args.out), source=Path(args.sweep_file))
     sweep.write()
+    if args.prune:
+        prune(sweep, dry_run=args.dry_run)
     todo = sweep.todo()
     print(f"sweep {spec.name}: {len(sweep.points)} points, {len(todo)} to run -> {sweep.dir}", flush=True)
     if args.executor == "local":

@@ -369,6 +369,29 @@ def test_cli_slurm_dry_run_writes_the_script_and_submits_nothing(monkeypatch: py
     assert not (s.dir / "slurm" / "jobs.json").exists()
 
 
+def test_prune_removes_only_earlier_versions_of_the_same_sweep(monkeypatch: pytest.MonkeyPatch,
+                                                               tmp_path: Path, capsys: Any) -> None:
+    standin_modules(monkeypatch)
+    f = tmp_path / "s.yaml"
+    out = tmp_path / "out"
+    f.write_text(yaml.safe_dump({"base": BASE, "grid": {"material.friction": [0.2, 0.3]}}))
+    old = sw.build_sweep(sw.load_sweep(f), out)
+    old.write()
+    old.points[0].run_dir.mkdir(parents=True)  # a run shared with the new version
+    other = sw.build_sweep(sw.parse_sweep({"name": "s-b", "base": BASE}, f), out)
+    other.write()  # another sweep whose name starts the same
+    (out / "sweeps" / "s-0123abcd").mkdir()  # not written by granflow (no points.json)
+    f.write_text(yaml.safe_dump({"base": BASE, "grid": {"material.friction": [0.2, 0.3, 0.4]}}))
+    new = sw.build_sweep(sw.load_sweep(f), out)
+    assert new.dir != old.dir and sw.stale_sweep_dirs(new) == [old.dir]
+    args = _cli(["sweep", str(f), "--dry-run", "--prune", "--out", str(out)])
+    assert args.func(args) == 0
+    assert f"would remove {old.dir}" in capsys.readouterr().out and old.dir.exists()
+    assert sw.prune(new) == [old.dir]
+    assert not old.dir.exists() and new.dir.exists() and other.dir.exists()
+    assert (out / "sweeps" / "s-0123abcd").exists() and old.points[0].run_dir.exists()
+
+
 def test_cli_rejects_bad_arguments(tmp_path: Path) -> None:
     f = tmp_path / "s.yaml"
     f.write_text(yaml.safe_dump({"base": BASE, "gird": {}}))
