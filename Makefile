@@ -10,7 +10,7 @@ NP    ?= 1
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
-.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-reader stability clean help
+.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-stiff bench-size bench-reader stability clean help
 
 help:   ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
@@ -47,6 +47,12 @@ bench: setup ## run time against error: E real glass..1000x softer, dt 5-40 %, e
 
 bench-quick: setup ## the same on a grid that fits ~30 min on 2 cores (reference 10x stiffer than the default scenes)
 	$(PY) benchmarks/tradeoff.py --grid quick
+
+bench-stiff: setup ## the same with a reference 100x stiffer than the default scenes and replicated fills (~1 h on 2 cores) -> tradeoff_stiff.*
+	$(PY) benchmarks/tradeoff.py --grid stiff
+
+bench-size: setup ## cost against size: one hopper family, 5 000 to 100 000 particles (~10 min on 2 cores) -> benchmarks/results/cost_vs_size.*
+	$(PY) benchmarks/cost_vs_size.py
 
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis

@@ -142,6 +142,7 @@ def choose_fast(rows: list[dict[str, Any]], bound: float, speedup: float) -> dic
     return min(fast or ok, key=lambda r: r["cost_s"])
 
 
+MEASURING = ("discharge", "rotate", "measure")  # deck phases whose bed is dense and flowing
 LOOP = re.compile(r"^Loop time of ([\d.eE+-]+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
 
 
@@ -192,8 +193,8 @@ def overhead(scene: Any, manifest: dict[str, Any], loop_s: float) -> dict[str, f
 
 def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
     """Particle-steps per second against particle count, from every single-rank LIGGGHTS run
-    under ``roots`` whose engine finished: each run command's Loop line after insertion is one
-    sample (hopper discharges sweep the count down as particles leave). Median per
+    under ``roots`` whose engine finished: each run command's Loop line in a measuring phase
+    (discharge, rotation) is one sample (hopper discharges sweep the count down as particles leave). Median per
     logarithmic bin of the count."""
     import json
     import statistics
@@ -216,8 +217,9 @@ def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
                 runs.append((failed.parent, failed.parent.name.split("-")[0]))
     for run_dir, kind in runs:
         for sec, procs, steps, atoms, phase in loop_lines(run_dir):
-            # insertion chunks (few contacts, a changing count) are left out
-            if phase not in ("", "fill") and procs == 1 and steps >= 200 and sec > 0.2:
+            # only the measuring phases: a dense, flowing bed (insertion and settling, with
+            # few contacts while the bed falls, run up to twice as fast per particle)
+            if phase in MEASURING and procs == 1 and steps >= 200 and sec > 0.2:
                 samples.append((atoms, steps * atoms / sec, kind))
     bins: dict[int, list[tuple[int, float, str]]] = {}
     for s_ in samples:
@@ -491,35 +493,16 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
                          f"{r['engine_setup_s']:.1f} |")
     lines += ["\n## Cost against size\n",
               "Particle-steps per second (one core, LIGGGHTS) against the particle count, from every run command "
-              "after insertion of the single-rank runs found whose engine finished (median and quartiles per bin; a "
-              "hopper's discharge samples each count from full to half; the 100 000-particle probe, "
-              "benchmarks/scenes/size_100k.yaml, is short, so its bin mixes a still-falling bed with a dense one). "
-              "Linear cost means a flat line.\n",
+              "in a measuring phase (hopper discharge, drum rotation: a dense, flowing bed) of the single-rank runs "
+              "found under runs/ whose engine finished (median and quartiles per bin; a hopper's discharge samples "
+              "each count from full to half; the 100 000-particle point is the short probe "
+              "benchmarks/scenes/size_100k.yaml, two samples). Linear cost means a flat line. These runs mix scenes "
+              "(sizes, moduli, geometries); `make bench-size` (cost_vs_size.md) scales one scene family instead.\n",
               "| particles | particle-steps/s | quartiles | samples | scenes |", "|---:|---:|---|---:|---|"]
     for z in sizes:
         lines.append(f"| {z['n_particles']} | {z['psteps_per_s']:.3g} | {z['q25']:.3g} - {z['q75']:.3g} | "
                      f"{z['samples']} | {z['kinds']} |")
     return "\n".join(lines) + "\n"
-
-
-def plot_sizes(sizes: list[dict[str, Any]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    n = [z["n_particles"] for z in sizes]
-    ax.errorbar(n, [z["psteps_per_s"] for z in sizes],
-                yerr=[[z["psteps_per_s"] - z["q25"] for z in sizes], [z["q75"] - z["psteps_per_s"] for z in sizes]],
-                fmt="o-", capsize=2)
-    ax.set_xscale("log")
-    ax.set_ylim(bottom=0)
-    ax.set_xlabel("particles")
-    ax.set_ylabel("particle-steps per second (1 core)")
-    ax.set_title("LIGGGHTS cost against size")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
 
 
 def estimate_s(kind: str, data: dict[str, Any]) -> float:
@@ -629,8 +612,6 @@ def main(argv: list[str] | None = None) -> int:
     text = report(rows_by_kind, args, version, scatter) + extra_sections(early, rows_by_kind, sizes, startup_s)
     (RESULTS / f"{stem}.md").write_text(text)
     plot(rows_by_kind, RESULTS / f"{stem}.png")
-    if sizes:
-        plot_sizes(sizes, RESULTS / "cost_vs_size.png")
     print(text)
     return 0
 
