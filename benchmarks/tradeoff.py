@@ -63,12 +63,13 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
     },
     # About an hour on 2 cores: stiffness convergence up to 100x the default scene (E = 500 MPa,
     # 140x softer than glass) at 10 % of the Rayleigh time, the timestep down to 5 % at the
-    # default modulus, and fast candidates that combine a stiffer grain with a long step,
-    # replicated over fills ("replicas" seeds) so that fill-to-fill scatter is in their error bar.
+    # default modulus, and fast candidates that combine a stiffer grain with a long step. The
+    # reference and the cheapest candidates are replicated over fills ("replicate": (E, dt) ->
+    # number of seeds) so that fill-to-fill scatter is in their error bars.
     "stiff": {
         kind: {"reference": (5.0e8, 0.10), "E": [5.0e8, 5.0e7, 5.0e6], "dt": [0.05, 0.10, 0.20, 0.40],
                "engine": [], "np": [], "interval": [], "extra": [(5.0e7, 0.40), (5.0e7, 0.20)],
-               "replicate": [(5.0e7, 0.40), (5.0e6, 0.40)], "replicas": 4}
+               "replicate": {(5.0e8, 0.10): 3, (5.0e7, 0.40): 4, (5.0e6, 0.40): 4}}
         for kind in ("hopper", "tumbler")
     },
 }
@@ -353,11 +354,18 @@ def fill_scatter(rows: list[dict[str, Any]]) -> float:
 
 
 def add_fill_scatter(rows: list[dict[str, Any]], sigma_fill: float) -> None:
-    """Single-fill rows get the pooled fill-to-fill scatter added to their standard error."""
+    """Single-fill rows get the pooled fill-to-fill scatter added to their standard error;
+    replicated rows get at least hypot(within, sigma_fill) / sqrt(n), since the spread of
+    three or four fills alone can come out small by chance."""
     for r in rows:
-        if r.get("value") is not None and r.get("fills", 1) == 1 and sigma_fill > 0:
+        if r.get("value") is None or sigma_fill <= 0:
+            continue
+        n = r.get("fills", 1)
+        if n == 1:
             r["within_stderr"] = r["stderr"]
             r["stderr"] = math.hypot(r["stderr"], sigma_fill)
+        else:
+            r["stderr"] = max(r["stderr"], math.hypot(r["within_stderr"], sigma_fill) / math.sqrt(n))
 
 
 def with_errors(rows: list[dict[str, Any]]) -> None:
@@ -537,8 +545,9 @@ def jobs_for(kinds: list[str], grid: str, seed: int | None, out: Path) -> tuple[
         g = GRIDS[grid][kind]
         for p in points_for(kind, g, base_dt):
             fills = [p]
-            if (p.E, p.dt) in g.get("replicate", []) and p.engine == "liggghts" and p.np == 1:
-                fills += [p.replica(s) for s in REPLICA_SEEDS[: g["replicas"] - 1]]
+            n_fills = g.get("replicate", {}).get((p.E, p.dt), 1)
+            if n_fills > 1 and p.engine == "liggghts" and p.np == 1 and p.interval is None:
+                fills += [p.replica(s) for s in REPLICA_SEEDS[: n_fills - 1]]
             for q in fills:
                 job = ("point", q, (seed, out))
                 if q.np > 1:

@@ -91,11 +91,12 @@ def test_replicated_points_run_on_distinct_seeds(tmp_path: Path) -> None:
     single, multi = t.jobs_for(["tumbler"], "stiff", None, tmp_path)
     pts = [j[1] for j in single + multi if j[0] == "point"]
     reps = [p for p in pts if (p.E, p.dt) == (5e7, 0.40)]
-    assert len(reps) == t.GRIDS["stiff"]["tumbler"]["replicas"]
+    assert len(reps) == t.GRIDS["stiff"]["tumbler"]["replicate"][(5e7, 0.40)]
     assert len({p.seed for p in reps}) == len(reps) and reps[0].seed is None  # the scene's own fill first
     seeds = {t.scene_data(p, None)["run"].get("seed") for p in reps}
     assert len(seeds) == len(reps)
-    assert len([p for p in pts if (p.E, p.dt) == (5e8, 0.10)]) == 1  # the costly reference: one fill
+    assert len([p for p in pts if (p.E, p.dt) == (5e8, 0.10)]) == 3  # the reference: three fills
+    assert len([p for p in pts if (p.E, p.dt) == (5e7, 0.10)]) == 1  # not replicated
 
 
 def test_fills_combine_into_a_mean_with_the_larger_error() -> None:
@@ -118,5 +119,9 @@ def test_fill_scatter_is_pooled_and_added_to_single_fill_points() -> None:
     single = {"kind": "tumbler", "value": 39.5, "stderr": 0.4, "cost_s": 10, "tags": "reference", "fills": 1}
     t.add_fill_scatter([single, rep], sigma)
     assert single["stderr"] == pytest.approx(math.hypot(0.4, sigma))
-    assert rep["stderr"] == pytest.approx(rep["fill_sd"] / 2)  # replicated: unchanged
+    assert rep["stderr"] == pytest.approx(max(rep["fill_sd"], math.hypot(0.3, sigma)) / 2)
+    lucky = t.combine_fills([{"kind": "tumbler", "value": v, "stderr": 0.3, "cost_s": 1, "tags": "dt"}
+                             for v in (39.0, 39.01, 39.0)])
+    t.add_fill_scatter([lucky], sigma)  # three fills that agree by chance: the pooled scatter is the floor
+    assert lucky["stderr"] == pytest.approx(math.hypot(0.3, sigma) / math.sqrt(3))
     assert t.fill_scatter([single]) == 0.0
