@@ -125,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--engine", choices=["liggghts", "lammps"], help="override the scene's engine")
         sp.add_argument("--profile", metavar="NAME",
                         help="apply a speed/accuracy profile from inputs/profiles/NAME.yaml (e.g. fast: "
-                             "chosen by make bench-quick; see benchmarks/results/tradeoff.md)")
+                             "chosen by make bench-stiff; see benchmarks/results/tradeoff_stiff.md)")
         return sp
 
     sp = scene_cmd("check", "validate a scene and print its derived numbers (nothing is run)")

@@ -2,8 +2,8 @@
 
 A profile lives in ``inputs/profiles/<name>.yaml`` as ``{hopper: {key: value}, tumbler: {...}}``
 and is applied to a scene mapping before validation, so a profiled run is a different scene
-(its own hash and run directory). The ``fast`` profile is chosen by ``make bench-quick``
-(benchmarks/results/tradeoff.md says which point it is and what it costs in accuracy).
+(its own hash and run directory). The ``fast`` profile is chosen by ``make bench-stiff``
+(benchmarks/results/tradeoff_stiff.md says which point it is and what it costs in accuracy).
 """
 
 from __future__ import annotations

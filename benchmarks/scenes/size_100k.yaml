@@ -1,8 +1,9 @@
 # Cost-against-size probe: 100 000 beads of 2 mm in a 100 mm silo, the default
 # hopper material; a short settle and 0.08 s of discharge, so that its Loop lines
 # sample a dense bed at 100 k particles (about 10 min on one core).
-#   granflow run benchmarks/scenes/size_100k.yaml --out runs/bench/size
-# make bench-quick then includes it in benchmarks/results/tradeoff.md (cost against size).
+# make bench-size (benchmarks/cost_vs_size.py) runs it and the same scene scaled down
+# to 5 000 particles (count and silo diameter changed together); don't edit it
+# without re-running that benchmark.
 name: size-probe-100k
 engine: liggghts
 gravity: 1.0

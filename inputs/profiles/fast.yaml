@@ -1,12 +1,18 @@
-# fast: the cheapest point on the Pareto front of `make bench-quick`
-# (benchmarks/results/tradeoff.md, 2026-12-13, LIGGGHTS 3.8.0, default scenes).
-# Against that benchmark's reference (E 10x stiffer, 10 % of the Rayleigh time):
-#   hopper  9.0x cheaper, rate  +2.3 % +/- 3.9 %  (not shown to be within 3 %: single fills)
-#   tumbler 9.6x cheaper, angle -1.05 +/- 0.52 deg (just outside 1 deg)
-# and 2.2x / 2.5x cheaper than the default scenes' own 15 %. Tuned on the default
-# scenes (E = 5 MPa): softer grains tolerate less (make stability: 1 MPa fails at 60 %).
+# fast: per experiment, the cheapest point of `make bench-stiff` that is within the
+# goal of issue 7 (rate within 3 %, angle within 1 deg, |error| + 1 sigma) of that
+# benchmark's reference: E = 500 MPa (100x the default beads) at 10 % of the
+# Rayleigh time, three fills (benchmarks/results/tradeoff_stiff.md, 2026-12-14,
+# LIGGGHTS 3.8.0, default scenes).
+#   hopper : the default beads (5 MPa) at 40 % of the Rayleigh time:
+#            25.6x cheaper than the reference, rate -0.6 % +/- 1.9 % (4 fills)
+#   tumbler: 10x stiffer beads (50 MPa) at 40 %: 9.6x cheaper, angle -0.52 +/- 0.46 deg
+#            (4 fills). The default 5 MPa beads read about 1.1 deg low at any timestep,
+#            so the drum's fast setting costs about what the default scene costs
+#            (184 against 165 core-s) and is twice as close to the stiff reference.
+# Tuned on the default scenes: softer grains tolerate less (make stability: 1 MPa fails at 60 %).
 #   granflow run inputs/hopper.yaml --profile fast
 hopper:
   run.timestep_fraction: 0.4
 tumbler:
+  material.youngs_modulus: 5.0e7
   run.timestep_fraction: 0.4
