@@ -61,7 +61,7 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
         "tumbler": {"E": [5.0e7, 5.0e6], "dt": [0.10, 0.40], "engine": ["liggghts"],
                     "np": [1], "interval": [0.1]},
     },
-    # About an hour on 2 cores: stiffness convergence up to 100x the default scene (E = 500 MPa,
+    # About 2.5 h on 2 cores: stiffness convergence up to 100x the default scene (E = 500 MPa,
     # 140x softer than glass) at 10 % of the Rayleigh time, the timestep down to 5 % at the
     # default modulus, and fast candidates that combine a stiffer grain with a long step. The
     # reference and the cheapest candidates are replicated over fills ("replicate": (E, dt) ->
