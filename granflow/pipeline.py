@@ -130,6 +130,16 @@ def _mark_failed(run_dir: Path, e: BaseException, started: float) -> None:
 ENGINE_DONE = "engine.json"
 
 
+def _same_deck(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], bool]:
+    """(plan, meshes in the run directory, whether its deck is what this scene renders today)."""
+    plan = make_plan(scene)
+    meshes = {p.stem: p for p in (run_dir / "meshes").glob("*.stl")}
+    names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
+    deck = run_dir / DECK_NAME[scene.engine]
+    same = deck.exists() and render_deck(scene, deck_context(scene, plan, names)) == deck.read_text()
+    return plan, meshes, same
+
+
 def _record_engine(scene: Scene, run_dir: Path, er: EngineRun, early_stop: Any, started: float) -> None:
     """Record a finished engine run with the checksums of what it wrote, so that a failed
     analysis is redone on the next run without running the engine again."""
@@ -149,10 +159,8 @@ def _finished_engine(scene: Scene, run_dir: Path) -> tuple[Rendered, EngineRun, 
     except (OSError, ValueError, KeyError, TypeError):
         return None
     deck = run_dir / DECK_NAME[scene.engine]
-    plan = make_plan(scene)
-    meshes = {p.stem: p for p in (run_dir / "meshes").glob("*.stl")}
-    names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
-    if sums != rec["checksums"] or render_deck(scene, deck_context(scene, plan, names)) != deck.read_text():
+    plan, meshes, same = _same_deck(scene, run_dir)
+    if sums != rec["checksums"] or not same:
         return None
     if set(results.output_files(scene, run_dir)) - set(rec["checksums"]):
         return None  # outputs appeared that the engine did not record
@@ -167,11 +175,9 @@ def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]
     deck = run_dir / DECK_NAME[scene.engine]
     ck = find_checkpoint(run_dir, LOG_NAME[scene.engine]) if deck.exists() else None
     if ck is not None:
-        plan = make_plan(scene)
-        meshes = {p.stem: p for p in (run_dir / "meshes").glob("*.stl")}
+        plan, meshes, same = _same_deck(scene, run_dir)
         names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
-        same = render_deck(scene, deck_context(scene, plan, names)) == deck.read_text()
-        if same and all((run_dir / n).exists() for n in names.values()):
+        if same:
             try:
                 ctx = prepare(scene, plan, run_dir, ck, LOG_NAME[scene.engine])
             except CannotResume as err:
