@@ -170,6 +170,12 @@ def _finished_engine(scene: Scene, run_dir: Path) -> tuple[Rendered, EngineRun, 
     return Rendered(run_dir, deck, plan, meshes), er, rec["early_stop"], rec["started"]
 
 
+def _resumed(run_dir: Path) -> list[dict]:
+    """Where this run has resumed so far (resumed.json; [] for a run never resumed)."""
+    p = run_dir / "resumed.json"
+    return json.loads(p.read_text()) if p.exists() else []
+
+
 def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]:
     """Render a fresh run, or a resume deck when an interrupted run left a usable checkpoint."""
     deck = run_dir / DECK_NAME[scene.engine]
@@ -189,7 +195,7 @@ def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]
         if ctx is not None:
             resume_deck = run_dir / f"in.resume{ck.parts + 1:03d}.{scene.engine}"
             resume_deck.write_text(render_deck(scene, deck_context(scene, plan, names, resume=ctx)))
-            previous = json.loads((run_dir / "resumed.json").read_text()) if (run_dir / "resumed.json").exists() else []
+            previous = _resumed(run_dir)
             previous.append({k: ctx[k] for k in ("file", "step", "phase")} | {"deck": resume_deck.name})
             rundir.atomic_write_json(run_dir / "resumed.json", previous)
             return Rendered(run_dir, resume_deck, plan, meshes), previous
@@ -215,7 +221,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
         if finished is not None:
             # the engine finished before and only the analysis failed: analyse again
             rendered, er, early_stop, started = finished
-            resumed = json.loads((run_dir / "resumed.json").read_text()) if (run_dir / "resumed.json").exists() else []
+            resumed = _resumed(run_dir)
             (run_dir / rundir.FAILED).unlink(missing_ok=True)
         else:
             rendered, resumed = _fresh_or_resume(scene, run_dir)
