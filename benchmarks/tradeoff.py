@@ -256,10 +256,10 @@ def scene_data(p: Point, seed: int | None) -> dict[str, Any]:
 
 def measure(p: Point, seed: int | None, out: Path) -> dict[str, Any]:
     """Run (or reuse) one grid point; its answer, timings and throughput."""
+    seed = p.seed if p.seed is not None else seed
     row: dict[str, Any] = {"kind": p.kind, "label": p.label(), "E_Pa": p.E, "dt_fraction": p.dt,
                            "engine": p.engine, "np": p.np, "interval_s": p.interval or "",
-                           "tags": " ".join(p.tags),
-                           "seed": p.seed if p.seed is not None else (seed if seed is not None else "")}
+                           "tags": " ".join(p.tags), "seed": seed if seed is not None else ""}
     return row | run_data(p.kind, scene_data(p, seed), p.np, out, p.label(), window=p.kind == "hopper")
 
 
@@ -415,6 +415,13 @@ def plot(rows_by_kind: dict[str, list[dict[str, Any]]], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def err_text(r: dict[str, Any], kind: str, unit: bool = False) -> str:
+    """A row's error against the reference with its 1-sigma uncertainty: % for the rate, deg for the angle."""
+    if kind == "hopper":
+        return f"{r['err']:+.1%} +/- {r['err_sigma']:.1%}"
+    return f"{r['err']:+.2f} +/- {r['err_sigma']:.2f}" + (" deg" if unit else "")
+
+
 def fmt(x: Any, spec: str) -> str:
     return "" if x in ("", None) or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
@@ -446,8 +453,7 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
                   f"| point | varied | fills | {kind} answer [{unit}] | error | cost [core-s] | speed-up | particle-steps/s | granflow s | Pareto |",
                   "|---|---|---:|---|---|---:|---:|---:|---:|---|"]
         for r in rows:
-            e = (f"{r['err']:+.1%} +/- {r['err_sigma']:.1%}" if kind == "hopper" else
-                 f"{r['err']:+.2f} +/- {r['err_sigma']:.2f}") if math.isfinite(r["abs_err"]) else "no answer"
+            e = err_text(r, kind) if math.isfinite(r["abs_err"]) else "no answer"
             lines.append(f"| {r['label']} | {r['tags']} | {r.get('fills', 1)} | {fmt(r['value'], '.2f')} +/- {fmt(r['stderr'], '.2f')} | {e} | "
                          f"{r['cost_s']:.0f} | {ref['cost_s'] / r['cost_s']:.1f} | {r['psteps_per_s']:.3g} | "
                          f"{fmt(r['granflow_s'], '.1f')} | {'yes' if front.get(id(r)) else ''} |")
@@ -455,16 +461,14 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
         bound = f"{GOAL[kind]:.0%}" if kind == "hopper" else f"{GOAL[kind]:g} deg"
         if fast is None:
             cheap = min((r for r in ok if front.get(id(r))), key=lambda r: r["cost_s"])
-            e = (f"{cheap['err']:+.1%} +/- {cheap['err_sigma']:.1%}" if kind == "hopper"
-                 else f"{cheap['err']:+.2f} +/- {cheap['err_sigma']:.2f} deg")
             lines.append(f"\nNo point is shown to be within {bound} of the reference (|error| + 1 sigma). "
                          f"Cheapest point on the Pareto front: {cheap['label']}, "
-                         f"{ref['cost_s'] / cheap['cost_s']:.1f}x cheaper, error {e}.")
+                         f"{ref['cost_s'] / cheap['cost_s']:.1f}x cheaper, error {err_text(cheap, kind, unit=True)}.")
         else:
             sp = ref["cost_s"] / fast["cost_s"]
             verdict = "meets" if sp >= GOAL_SPEEDUP else "misses"
             lines.append(f"\n**fast {kind}**: {fast['label']}: {sp:.1f}x cheaper than the reference, error "
-                         f"{fast['err']:+.3g} (+/- {fast['err_sigma']:.2g}); {verdict} the goal of {GOAL_SPEEDUP:g}x "
+                         f"{err_text(fast, kind, unit=True)}; {verdict} the goal of {GOAL_SPEEDUP:g}x "
                          f"within {bound}.")
     return "\n".join(lines) + "\n"
 
