@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import statistics
 import sys
 import time
@@ -75,9 +76,7 @@ def run_one(n: int, out: Path) -> dict[str, Any]:
     if not loops:
         return {"n_particles": n, "failed": "no discharge Loop lines", "run_dir": str(run_dir)}
     rates = [steps * atoms / sec for sec, steps, atoms in loops]
-    from granflow.plan import make_plan
-
-    skin = make_plan(scene).skin
+    skin = json.loads((run_dir / "plan.json").read_text())["skin"]  # what the run used
     return {"n_particles": n, "silo_diameter_m": scene.geometry.silo_diameter,
             "atoms_in_discharge": int(statistics.median(a for _, _, a in loops)),
             "psteps_per_s": statistics.median(rates), "min": min(rates), "max": max(rates),

@@ -185,11 +185,30 @@ def overhead(scene: Any, manifest: dict[str, Any], loop_s: float) -> dict[str, f
         t0 = time.monotonic()
         render(scene, Path(tmp) / "r")
         render_s = time.monotonic() - t0
-    around = max(0.0, manifest["ended"] - manifest["started"] - manifest["wall_time_s"])
+    re = manifest.get("reanalysed")
+    if re:  # engine and analysis ran at different times: count the two spans around them
+        around = (re["engine_ended"] - manifest["started"] - manifest["wall_time_s"]
+                  + manifest["ended"] - re["at"])
+    else:
+        around = manifest["ended"] - manifest["started"] - manifest["wall_time_s"]
+    around = max(0.0, around)
     own = render_s + around
     return {"render_s": render_s, "around_s": around, "granflow_s": own,
             "granflow_fraction": own / loop_s if loop_s else float("nan"),
             "engine_setup_s": max(0.0, manifest["wall_time_s"] - loop_s)}
+
+
+def engine_finished(run_dir: Path) -> bool:
+    """Whether a failed single-rank LIGGGHTS run's engine finished its deck: its engine.json
+    says so (exit status 0); runs older than engine.json by the log's closing GRANFLOW DONE."""
+    import json
+
+    try:
+        rec = json.loads((run_dir / "engine.json").read_text())
+    except (OSError, ValueError):
+        log = run_dir / "log.liggghts"
+        return log.exists() and "GRANFLOW DONE" in log.read_text(errors="replace")
+    return rec.get("exit_status") == 0 and "liggghts" in str(rec.get("version", "")).lower()
 
 
 def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
@@ -213,8 +232,7 @@ def throughput_by_size(roots: list[Path]) -> list[dict[str, Any]]:
         # the engine's speed does not depend on the analysis: a run whose engine finished
         # its deck counts even if its numbers could not be measured (a short probe)
         for failed in Path(root).rglob("failed.json"):
-            log = failed.parent / "log.liggghts"
-            if log.exists() and "GRANFLOW DONE" in log.read_text(errors="replace"):
+            if engine_finished(failed.parent):
                 runs.append((failed.parent, failed.parent.name.split("-")[0]))
     for run_dir, kind in runs:
         for sec, procs, steps, atoms, phase in loop_lines(run_dir):

@@ -147,12 +147,13 @@ def _record_engine(scene: Scene, run_dir: Path, er: EngineRun, early_stop: Any, 
     rundir.atomic_write_json(run_dir / ENGINE_DONE, {
         "exit_status": er.exit_status, "wall_time_s": er.wall_time_s, "version": er.version,
         "command": er.command, "warnings": er.warnings, "steps": er.steps, "early_stop": early_stop,
-        "started": started, "checksums": rundir.checksums(run_dir, names)})
+        "started": started, "ended": time.time(), "checksums": rundir.checksums(run_dir, names)})
 
 
-def _finished_engine(scene: Scene, run_dir: Path) -> tuple[Rendered, EngineRun, Any, float] | None:
+def _finished_engine(scene: Scene, run_dir: Path) -> tuple[Rendered, EngineRun, Any, float, dict] | None:
     """The engine run a failed analysis left behind, if its deck is this scene's and every
-    file it wrote is intact; else None (the run is redone or resumed as usual)."""
+    file it wrote is intact; else None (the run is redone or resumed as usual). The last item
+    says when the engine ended and when this re-analysis began (epoch s)."""
     try:
         rec = json.loads((run_dir / ENGINE_DONE).read_text())
         sums = rundir.checksums(run_dir, list(rec["checksums"]))
@@ -167,7 +168,8 @@ def _finished_engine(scene: Scene, run_dir: Path) -> tuple[Rendered, EngineRun, 
     er = EngineRun(exit_status=rec["exit_status"], wall_time_s=rec["wall_time_s"], version=rec["version"],
                    command=rec["command"], log_path=run_dir / LOG_NAME[scene.engine],
                    warnings=rec["warnings"], steps=rec["steps"])
-    return Rendered(run_dir, deck, plan, meshes), er, rec["early_stop"], rec["started"]
+    reanalysed = {"at": time.time(), "engine_ended": rec.get("ended", rec["started"] + rec["wall_time_s"])}
+    return Rendered(run_dir, deck, plan, meshes), er, rec["early_stop"], rec["started"], reanalysed
 
 
 def _resumed(run_dir: Path) -> list[dict]:
@@ -220,12 +222,12 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
         finished = _finished_engine(scene, run_dir)
         if finished is not None:
             # the engine finished before and only the analysis failed: analyse again
-            rendered, er, early_stop, started = finished
+            rendered, er, early_stop, started, reanalysed = finished
             resumed = _resumed(run_dir)
             (run_dir / rundir.FAILED).unlink(missing_ok=True)
         else:
             rendered, resumed = _fresh_or_resume(scene, run_dir)
-            er, early_stop, started = None, None, time.time()
+            er, early_stop, started, reanalysed = None, None, time.time(), None
         engine = _engine(scene)
         stopper = EarlyStop(scene, rendered.plan, run_dir)
         stability = StabilityWatch(scene, rendered.plan)
@@ -283,6 +285,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "resumed_from": resumed,
             "started": started,
             "ended": time.time(),
+            "reanalysed": reanalysed,
             "granflow_version": __version__,
             "python": sys.version.split()[0],
             "host": socket.gethostname(),

@@ -125,3 +125,28 @@ def test_fill_scatter_is_pooled_and_added_to_single_fill_points() -> None:
     t.add_fill_scatter([lucky], sigma)  # three fills that agree by chance: the pooled scatter is the floor
     assert lucky["stderr"] == pytest.approx(math.hypot(0.3, sigma) / math.sqrt(3))
     assert t.fill_scatter([single]) == 0.0
+
+
+def test_overhead_of_a_reanalysed_run_counts_only_the_spans_around_engine_and_analysis() -> None:
+    from granflow.scene import load_scene
+
+    scene = load_scene(Path(__file__).parent / "scenes" / "tiny_hopper.yaml")
+    fresh = {"started": 1000.0, "wall_time_s": 50.0, "ended": 1052.0}
+    assert t.overhead(scene, fresh, 49.0)["around_s"] == pytest.approx(2.0)
+    # engine 1000-1051, a failed analysis, then re-analysed a day later in 1.5 s
+    again = fresh | {"ended": 87401.5, "reanalysed": {"engine_ended": 1051.0, "at": 87400.0}}
+    assert t.overhead(scene, again, 49.0)["around_s"] == pytest.approx(1.0 + 1.5)
+
+
+def test_a_failed_run_counts_for_throughput_only_if_its_engine_finished(tmp_path: Path) -> None:
+    import json
+
+    ok, crashed, old = (tmp_path / n for n in ("ok", "crashed", "old"))
+    for d in (ok, crashed, old):
+        d.mkdir()
+    (ok / "engine.json").write_text(json.dumps({"exit_status": 0, "version": "LIGGGHTS-PUBLIC 3.8.0"}))
+    (crashed / "engine.json").write_text(json.dumps({"exit_status": 1, "version": "LIGGGHTS-PUBLIC 3.8.0"}))
+    (old / "log.liggghts").write_text("Loop time of 1 on 1 procs\nGRANFLOW DONE\n")
+    assert t.engine_finished(ok) and t.engine_finished(old) and not t.engine_finished(crashed)
+    (old / "log.liggghts").write_text("Loop time of 1 on 1 procs\n")  # killed before the end
+    assert not t.engine_finished(old)

@@ -227,6 +227,9 @@ def test_reanalysis_reuses_an_intact_engine_run_and_redoes_an_altered_one(tmp_pa
     assert not r.reused and r.results == tiny_runs["hopper"].results
     assert _mtime(d / "log.liggghts") == before and not (d / rundir.FAILED).exists()
     assert r.manifest["wall_time_s"] == tiny_runs["hopper"].manifest["wall_time_s"]
+    re = r.manifest["reanalysed"]  # when the engine ended and when the analysis was redone
+    assert tiny_runs["hopper"].manifest["reanalysed"] is None
+    assert r.manifest["started"] < re["engine_ended"] <= re["at"] <= r.manifest["ended"]
     assert rundir.verify(d) == []
     # an engine output changed since the engine wrote it: the engine runs again
     (d / "manifest.json").unlink()
@@ -235,3 +238,4 @@ def test_reanalysis_reuses_an_intact_engine_run_and_redoes_an_altered_one(tmp_pa
     r2 = run_scene(scene, tmp_path, progress=False)
     assert _mtime(d / "log.liggghts") != before and rundir.is_complete(d)
     assert r2.manifest["wall_time_s"] != tiny_runs["hopper"].manifest["wall_time_s"]
+    assert r2.manifest["reanalysed"] is None
