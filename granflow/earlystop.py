@@ -4,6 +4,15 @@ The deck includes ``control.in`` in its measuring loop; the watcher rewrites it 
 ``gf_stop = 1`` once the hopper's steady rate has a relative standard error below
 ``run.discharge.target_rel_error``, or the drum's running angle a standard error below
 ``run.rotate.target_stderr_deg``. The engine then leaves the loop and finishes cleanly.
+
+The decision never depends on how fast the engine ran or when the watcher looked: the
+criterion is evaluated at fixed points of simulated progress (every :data:`CHECK_ROWS`
+rows of the hopper's massflow table after ``min_duration``; every drum frame after
+``min_frames``), each on the data up to that point only, in order, however many of them
+have passed since the last poll. The run's answer is then computed from the data up to
+the point that stopped it (``until_s`` / ``frames_used`` in the manifest's ``early_stop``);
+what the engine wrote while the stop was on its way is kept but not analysed. The same
+engine output therefore always gives the same stop and the same answer.
 """
 
 from __future__ import annotations
@@ -11,19 +20,84 @@ from __future__ import annotations
 import time
 import warnings
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from .errors import GranflowError
 from .plan import Plan
 from .rundir import atomic_write_text
-from .scene import Hopper, Scene
+from .scene import DischargePhase, Hopper, Scene
 
 CONTROL = "control.in"
 #: Consecutive checks that must meet the target before a run is stopped.
 CONFIRM = 3
+#: Massflow rows between two hopper checks (0.05 s at the default record interval): three
+#: confirming checks then add 20 rows of new data, not the same estimate read three times.
+CHECK_ROWS = 10
 
 
 def write_control(run_dir: Path, stop: bool) -> None:
     atomic_write_text(run_dir / CONTROL, f"variable gf_stop equal {1 if stop else 0}\n")
+
+
+def hopper_checkpoint(k: int, run: DischargePhase) -> float:
+    """Pure: the discharge time [s] of the hopper's k-th early-stop check (k = 0, 1, ...)."""
+    return run.min_duration + k * CHECK_ROWS * run.record_interval
+
+
+def hopper_meets_target(t: np.ndarray, mass: np.ndarray, count: np.ndarray, until: float,
+                        run: DischargePhase) -> tuple[bool, float | None]:
+    """Pure: whether the rows up to ``until`` [s] measure a steady rate to the target relative
+    error, and that relative error (None where no steady rate can be measured yet)."""
+    from .flowrate import discharge_rate, rows_until
+
+    sel = rows_until(t, until, run.record_interval)
+    if int(sel.sum()) < 20:
+        return False, None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = discharge_rate(t[sel], mass[sel], count[sel])
+    except (GranflowError, ValueError):
+        return False, None
+    w0, w1 = res.window_s
+    if w1 - w0 < 0.5 * until or not res.mass_rate_kg_s or res.mass_rate_stderr_kg_s is None:
+        return False, None  # the steady part is not established yet: the window may still move
+    rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
+    return rel < float(run.target_rel_error or 0.0), rel
+
+
+def first_hopper_stop(t: np.ndarray, mass: np.ndarray, count: np.ndarray,
+                      run: DischargePhase) -> dict[str, Any] | None:
+    """Pure: the early stop a whole massflow table calls for (None: it never does). What the
+    watcher decides while the run goes on, in one call; for tests and for checking a run."""
+    checks = _Checks()
+    k = 0
+    while hopper_checkpoint(k, run) <= t[-1] + 0.5 * run.record_interval:
+        until = hopper_checkpoint(k, run)
+        ok, rel = hopper_meets_target(t, mass, count, until, run)
+        if checks.record(ok):
+            return _hopper_verdict(until, rel, run)
+        k += 1
+    return None
+
+
+def _hopper_verdict(until: float, rel: float | None, run: DischargePhase) -> dict[str, Any]:
+    return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
+            "until_s": float(until), "discharge_time_s": float(until)}
+
+
+class _Checks:
+    """Counts consecutive checks that met the target."""
+
+    def __init__(self) -> None:
+        self.below = 0
+
+    def record(self, ok: bool) -> bool:
+        """Record one check; True once CONFIRM checks in a row have met the target."""
+        self.below = self.below + 1 if ok else 0
+        return self.below >= CONFIRM
 
 
 class EarlyStop:
@@ -31,11 +105,13 @@ class EarlyStop:
 
     def __init__(self, scene: Scene, plan: Plan, run_dir: Path, every_s: float = 2.0) -> None:
         self.scene, self.plan, self.run_dir = scene, plan, run_dir
-        self.every_s = every_s
+        self.every_s = every_s  # how often to look; it changes no decision, only their latency
         self._next = 0.0
         self.stopped: dict | None = None
-        self._below = 0
-        self._seen = 0  # rows or frames seen at the last check
+        self._checks = _Checks()
+        self._k = 0  # next hopper checkpoint, or next drum frame count minus min_frames
+        self._angles: list[tuple[int, float | None]] = []  # (file index, angle or None) per drum frame
+        self._frame_geometry: tuple[float, tuple[float, float]] | None = None
         write_control(run_dir, False)
 
     @property
@@ -45,63 +121,104 @@ class EarlyStop:
         return self.scene.run.rotate.target_stderr_deg is not None
 
     def __call__(self, state) -> None:
-        if self.stopped is not None or not self.enabled:
-            return
         now = time.monotonic()
         if now < self._next:
             return
         self._next = now + self.every_s
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                verdict = self._hopper(state) if isinstance(self.scene.geometry, Hopper) else self._tumbler(state)
-            except (GranflowError, ValueError, OSError, StopIteration):
-                verdict = None
-        if verdict is not None:
-            self.stopped = verdict
-            write_control(self.run_dir, True)
+        self.check(state.phase)
 
-    def _hopper(self, state) -> dict | None:
-        if state.phase != "discharge":
-            return None
-        from .flowrate import read_massflow, discharge_rate
+    def finish(self) -> None:
+        """After the engine has ended: the checks it ran past before the watcher saw them (a
+        stop found here still sets what is analysed, so that the answer is the same however
+        fast the engine ran)."""
+        self.check("discharge" if isinstance(self.scene.geometry, Hopper) else "measure", final=True)
+
+    def check(self, phase: str, final: bool = False) -> None:
+        if self.stopped is not None or not self.enabled:
+            return
+        try:
+            if isinstance(self.scene.geometry, Hopper):
+                verdict = self._hopper() if phase == "discharge" else None
+            else:
+                verdict = self._tumbler(final) if phase == "measure" else None
+        except (GranflowError, ValueError, OSError):
+            verdict = None
+        if verdict is not None:
+            if final:
+                verdict["found_after_engine_end"] = True  # the engine ran past it before it was seen
+            self.stopped = verdict
+            if not final:
+                write_control(self.run_dir, True)
+
+    def _hopper(self) -> dict | None:
+        from .flowrate import read_massflow
 
         run = self.scene.run.discharge
         tab = read_massflow(self.run_dir / "massflow.txt")
-        if len(tab.time) < 20 or tab.time[-1] < run.min_duration or len(tab.time) == self._seen:
-            return None  # too early, or nothing new since the last check
-        self._seen = len(tab.time)
-        res = discharge_rate(tab.time, tab.mass, tab.count)
-        w0, w1 = res.window_s
-        if w1 - w0 < 0.5 * tab.time[-1]:
-            return None  # steady part not yet established: the window may still move
-        if res.mass_rate_kg_s and res.mass_rate_stderr_kg_s is not None:
-            rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
-            # Stopping the first time a noisy error estimate dips below the target biases the
-            # reported error low: the target must hold on CONFIRM consecutive checks.
-            self._below = self._below + 1 if rel < run.target_rel_error else 0
-            if self._below >= CONFIRM:
-                return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
-                        "discharge_time_s": float(tab.time[-1])}
+        while hopper_checkpoint(self._k, run) <= tab.time[-1] + 0.5 * run.record_interval:
+            until = hopper_checkpoint(self._k, run)
+            self._k += 1
+            ok, rel = hopper_meets_target(tab.time, tab.mass, tab.count, until, run)
+            if self._checks.record(ok):
+                return _hopper_verdict(until, rel, run)
         return None
 
-    def _tumbler(self, state) -> dict | None:
-        if state.phase != "measure":
-            return None
-        from .repose import repose_angle
-        from .dumps import read_frames
+    def _tumbler(self, final: bool) -> dict | None:
+        from .repose import correlated_mean
 
         rot = self.scene.run.rotate
         files = sorted((self.run_dir / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
-        files = files[:-1]  # the newest may still be being written
-        if len(files) < rot.min_frames or len(files) == self._seen:
-            return None
-        self._seen = len(files)
-        res = repose_angle(read_frames(files), "y", (0.0, 0.0), self.scene.geometry.radius,
-                           omega=self.plan.omega, froude=self.plan.froude)
-        ok = res.angle_stderr_deg is not None and res.angle_stderr_deg < rot.target_stderr_deg
-        self._below = self._below + 1 if ok else 0
-        if self._below >= CONFIRM:
-            return {"reason": f"angle stderr {res.angle_stderr_deg:.3g} deg < {rot.target_stderr_deg} "
-                              f"on {CONFIRM} checks", "frames": len(files)}
+        if not final:
+            files = files[:-1]  # the newest may still be being written
+        self._add_angles(files)
+        while rot.min_frames + self._k <= len(self._angles):
+            n = rot.min_frames + self._k
+            self._k += 1
+            angles = [a for _, a in self._angles[:n] if a is not None]
+            se = correlated_mean(angles)[1] if len(angles) >= 3 else None
+            if self._checks.record(se is not None and se < rot.target_stderr_deg):
+                return {"reason": f"angle stderr {se:.3g} deg < {rot.target_stderr_deg} on {CONFIRM} checks",
+                        "frames": n, "frames_used": n}
         return None
+
+    def _add_angles(self, files: list[Path]) -> None:
+        """Per-frame angles of the frames not yet seen, with the diameter and axial range of
+        the first frame, as :func:`granflow.repose.repose_angle` takes them over a run."""
+        from .dumps import read_frames
+        from .errors import AnalysisError
+        from .repose import _axial_range, repose_angle
+
+        geo = self.scene.geometry
+        for i in range(len(self._angles), len(files)):
+            fr = next(iter(read_frames(files[i])))
+            if self._frame_geometry is None:
+                if fr.natoms == 0:
+                    self._angles.append((i, None))
+                    continue
+                r = fr.radii(None)
+                if r is None:
+                    raise AnalysisError(f"{files[i].name}: no 'radius' column")
+                d = float(2 * np.median(r))
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    self._frame_geometry = (d, _axial_range(fr.column("y"), d / 2, 2.0))  # the drum axis is y
+            d, ax = self._frame_geometry
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    res = repose_angle([fr], "y", (0.0, 0.0), geo.radius, diameter=d, axial_range=ax,
+                                       omega=self.plan.omega, froude=self.plan.froude)
+                self._angles.append((i, res.per_frame_deg[0]))
+            except AnalysisError:
+                self._angles.append((i, None))  # no free surface in this frame
+
+
+def analysed_part(early_stop: dict | None) -> tuple[float | None, int | None]:
+    """(discharge time [s], number of drum frames) up to which an early-stopped run is
+    analysed; None where all of it is (no early stop, or a run from before checkpoints)."""
+    if not early_stop:
+        return None, None
+    until = early_stop.get("until_s")
+    frames = early_stop.get("frames_used")
+    return (None if until is None else float(until)), (None if frames is None else int(frames))
+

@@ -272,10 +272,23 @@ def discharge_rate(t: Sequence[float], mass: Sequence[float] | None, count: Sequ
                           n_batches=B, n_samples=n, source=source)
 
 
-def flowrate_from_massflow(path: PathLike, **kw) -> FlowRateResult:
-    """Steady discharge rate from a ``massflow.txt`` table; keywords as :func:`discharge_rate`."""
+def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarray:
+    """Pure: mask of the massflow rows at or before ``until`` [s], with half a
+    ``record_interval`` [s] of slack for the engine's rounding of times."""
+    return np.asarray(t) <= until + 0.5 * record_interval
+
+
+def flowrate_from_massflow(path: PathLike, *, until_s: float | None = None, record_interval: float = 0.0,
+                           **kw) -> FlowRateResult:
+    """Steady discharge rate from a ``massflow.txt`` table; keywords as :func:`discharge_rate`.
+    ``until_s``: use only the rows up to that discharge time [s] (within half a
+    ``record_interval`` [s]), as for a run stopped early."""
     tab = read_massflow(path)
-    return discharge_rate(tab.time, tab.mass, tab.count, source=tab.source, **kw)
+    t, m, n = tab.time, tab.mass, tab.count
+    if until_s is not None:
+        sel = rows_until(t, until_s, record_interval)
+        t, m, n = t[sel], m[sel], n[sel]
+    return discharge_rate(t, m, n, source=tab.source, **kw)
 
 
 # --------------------------------------------------------------------------- from dumps

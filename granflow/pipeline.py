@@ -247,6 +247,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
                 if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
                     raise rundir.disk_full_error(run_dir)  # the engine may have lost writes silently
                 stability(LogFollower(er.log_path).poll())  # rows printed after the last poll
+                stopper.finish()  # checks the engine passed before the watcher saw them
                 early_stop = stopper.stopped
                 (run_dir / "engine.txt").write_text(er.version + "\n")
                 _record_engine(scene, run_dir, er, early_stop, started)
@@ -254,7 +255,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
                 if not any(x in w for x in EXPECTED_WARNINGS):
                     warnings.warn(f"{scene.engine}: {w}", EngineWarning, stacklevel=2)
             t_an = time.monotonic()
-            res = results.analyse(scene, rendered.plan, run_dir)
+            res = results.analyse(scene, rendered.plan, run_dir, early_stop)
             analysis_s = time.monotonic() - t_an
         except OSError as e:
             if e.errno != errno.ENOSPC:

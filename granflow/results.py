@@ -23,14 +23,18 @@ def output_files(scene: Scene, run_dir: Path) -> list[str]:
     return sorted(str(p.relative_to(run_dir)) for p in (run_dir / "dump").glob("frame.*.dump"))
 
 
-def analyse(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
-    """Compute the run's results (a JSON-able dict with units in the key names)."""
+def analyse(scene: Scene, plan: Plan, run_dir: Path, early_stop: dict | None = None) -> dict[str, Any]:
+    """Compute the run's results (a JSON-able dict with units in the key names). An
+    early-stopped run is analysed up to the check that stopped it (see :mod:`granflow.earlystop`)."""
+    from .earlystop import analysed_part
+
+    until_s, frames = analysed_part(early_stop)
     if isinstance(scene.geometry, Hopper):
-        return _hopper(scene, plan, run_dir)
-    return _tumbler(scene, plan, run_dir)
+        return _hopper(scene, plan, run_dir, until_s)
+    return _tumbler(scene, plan, run_dir, frames)
 
 
-def _hopper(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
+def _hopper(scene: Scene, plan: Plan, run_dir: Path, until_s: float | None = None) -> dict[str, Any]:
     from .dumps import read_frames
     from .flowrate import auto_bulk_density, flowrate_from_massflow
 
@@ -38,8 +42,10 @@ def _hopper(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
     frame = next(iter(read_frames(run_dir / "settled.dump")))
     bulk = auto_bulk_density(frame, axis_center=(0.0, 0.0), silo_radius=geo.silo_diameter / 2,
                              density=scene.material.density, z_floor=geo.cone_height)
-    rate = flowrate_from_massflow(run_dir / "massflow.txt", bulk_density_kg_m3=bulk.bulk_density_kg_m3)
+    rate = flowrate_from_massflow(run_dir / "massflow.txt", bulk_density_kg_m3=bulk.bulk_density_kg_m3,
+                                  until_s=until_s, record_interval=scene.run.discharge.record_interval)
     out = rate.to_dict()
+    out["analysed_until_s"] = until_s  # None: the whole discharge
     out.update({
         "kind": "hopper",
         "bulk_density_kg_m3": bulk.bulk_density_kg_m3,
@@ -52,14 +58,14 @@ def _hopper(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
     return out
 
 
-def _tumbler(scene: Scene, plan: Plan, run_dir: Path) -> dict[str, Any]:
+def _tumbler(scene: Scene, plan: Plan, run_dir: Path, frames: int | None = None) -> dict[str, Any]:
     from . import repose
     from .errors import AnalysisError
 
     geo = scene.geometry
+    files = sorted((run_dir / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
     try:
-        res = repose.repose_from_dumps(sorted((run_dir / "dump").glob("frame.*.dump"),
-                                          key=lambda p: int(p.name.split(".")[1])),
+        res = repose.repose_from_dumps(files[:frames],
                                        axis="y", center=(0.0, 0.0), radius=geo.radius,
                                        omega=plan.omega, froude=plan.froude)
     except AnalysisError as e:

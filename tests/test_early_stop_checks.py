@@ -1,0 +1,131 @@
+"""Early stopping decides at fixed points of simulated progress: the same engine output gives
+the same stop and the same answer however it was polled (known-answer data, no engine)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from dumpgen import DrumScene, SynthFrame, discharge_series, frame_text  # noqa: E402
+
+from granflow.earlystop import CHECK_ROWS, CONFIRM, EarlyStop, first_hopper_stop, hopper_checkpoint  # noqa: E402
+from granflow.flowrate import discharge_rate, flowrate_from_massflow  # noqa: E402
+from granflow.plan import make_plan  # noqa: E402
+from granflow.scene import load_yaml, scene_from_dict  # noqa: E402
+
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+def hopper_scene(target: float = 0.025):
+    d = load_yaml(SCENES / "tiny_hopper.yaml")
+    d["run"]["discharge"] |= {"duration": 3.0, "target_rel_error": target, "min_duration": 0.3}
+    return scene_from_dict(d)
+
+
+def massflow(seed: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    t, m = discharge_series(0.02, 2.5, 0.005, t_start=0.02, t_ramp=0.05, t_empty=2.2, tau_empty=0.1,
+                            noise=0.25, rng=np.random.default_rng(seed))
+    return t, m, np.round(m / 1e-5)
+
+
+def write_rows(path: Path, t, m, n) -> None:
+    path.write_text("# time_s mass_kg count\n" + "".join(f"{a:.6g} {b:.9g} {c:.0f}\n" for a, b, c in zip(t, m, n)))
+
+
+class State:
+    def __init__(self, phase: str) -> None:
+        self.phase = phase
+
+
+def watch_in_chunks(scene, run_dir: Path, t, m, n, chunks: list[int]) -> dict | None:
+    """Reveal the table to a watcher ``chunks`` rows at a time, as an engine would write it."""
+    stop = EarlyStop(scene, make_plan(scene), run_dir, every_s=0.0)
+    end = 0
+    for c in chunks:
+        end = min(len(t), end + c)
+        write_rows(run_dir / "massflow.txt", t[:end], m[:end], n[:end])
+        stop(State("discharge"))
+        if stop.stopped or end == len(t):
+            break
+    if stop.stopped is None:
+        write_rows(run_dir / "massflow.txt", t, m, n)  # the engine ran on to its end
+        stop.finish()
+    return stop.stopped
+
+
+def test_hopper_stop_is_the_same_however_the_table_was_polled(tmp_path: Path) -> None:
+    scene = hopper_scene()
+    t, m, n = massflow()
+    expect = first_hopper_stop(t, m, n, scene.run.discharge)
+    assert expect is not None and expect["until_s"] < t[-1] - 0.5  # it does stop, well before the end
+    # the stop sits on a checkpoint, CONFIRM checks after the target was first met
+    run = scene.run.discharge
+    k = round((expect["until_s"] - run.min_duration) / (CHECK_ROWS * run.record_interval))
+    assert hopper_checkpoint(k, run) == pytest.approx(expect["until_s"]) and k >= CONFIRM - 1
+    # every row, a few rows, many rows at a time, all at once, and never while it ran
+    for i, chunks in enumerate(([1] * 600, [7] * 100, [37] * 20, [123] * 5, [10_000], [])):
+        d = tmp_path / f"poll{i}"
+        d.mkdir()
+        got = watch_in_chunks(scene, d, t, m, n, chunks)
+        assert got is not None and got["until_s"] == expect["until_s"] and got["reason"] == expect["reason"]
+    # an engine that ran past every check before the watcher looked: the same stop, found at the end
+    assert got.get("found_after_engine_end") is True
+
+
+def test_a_stopped_hopper_is_analysed_up_to_its_stop(tmp_path: Path) -> None:
+    scene = hopper_scene()
+    t, m, n = massflow()
+    stop = first_hopper_stop(t, m, n, scene.run.discharge)
+    write_rows(tmp_path / "massflow.txt", t, m, n)
+    part = flowrate_from_massflow(tmp_path / "massflow.txt", until_s=stop["until_s"], record_interval=0.005)
+    sel = t <= stop["until_s"] + 0.0025
+    direct = discharge_rate(t[sel], m[sel], n[sel])
+    assert part.mass_rate_kg_s == pytest.approx(direct.mass_rate_kg_s)
+    assert part.window_s[1] <= stop["until_s"] + 0.0025
+    assert part.mass_rate_stderr_kg_s / part.mass_rate_kg_s < scene.run.discharge.target_rel_error
+    whole = flowrate_from_massflow(tmp_path / "massflow.txt")
+    assert whole.window_s[1] > stop["until_s"] + 0.5  # the rows after the stop exist and are left out
+    assert part.mass_rate_kg_s == pytest.approx(0.02, rel=0.1)  # the known steady rate
+
+
+def test_no_stop_when_the_target_is_out_of_reach() -> None:
+    t, m, n = massflow()
+    assert first_hopper_stop(t, m, n, hopper_scene(target=1e-4).run.discharge) is None
+
+
+def drum_frames(tmp_path: Path, n: int) -> list[str]:
+    """``n`` frame texts of a synthetic drum whose surface angle wanders about 30 deg."""
+    rng = np.random.default_rng(5)
+    out = []
+    for k in range(n):
+        sc = DrumScene(axis="y", radius=0.012, length=0.012, angle_deg=30.0 + rng.normal(0.0, 1.5))
+        f = sc.frames(1, seed=100 + k)[0]
+        out.append(frame_text(SynthFrame(1000 * (k + 1), f.data, f.lo, f.hi)))
+    return out
+
+
+def test_drum_stop_is_the_same_however_the_frames_were_polled(tmp_path: Path) -> None:
+    d = load_yaml(SCENES / "tiny_tumbler.yaml")
+    d["run"]["rotate"] = {"spinup": 0.1, "duration": 5.0, "target_stderr_deg": 0.6, "min_frames": 4}
+    scene = scene_from_dict(d)
+    texts = drum_frames(tmp_path, 24)
+    stops = []
+    for i, chunk in enumerate((1, 3, 24)):
+        run_dir = tmp_path / f"poll{i}"
+        (run_dir / "dump").mkdir(parents=True)
+        stop = EarlyStop(scene, make_plan(scene), run_dir, every_s=0.0)
+        for j, text in enumerate(texts):
+            (run_dir / "dump" / f"frame.{1000 * (j + 1)}.dump").write_text(text)
+            if (j + 1) % chunk == 0:
+                stop(State("measure"))
+                if stop.stopped:
+                    break
+        if stop.stopped is None:
+            stop.finish()
+        stops.append(stop.stopped)
+    assert stops[0] is not None and 4 + CONFIRM - 1 <= stops[0]["frames_used"] < 24
+    assert all(s is not None and s["frames_used"] == stops[0]["frames_used"] for s in stops)
