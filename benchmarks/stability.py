@@ -6,8 +6,10 @@
    (forced past the 100 % refusal) until granflow stops the run with a named
    error; report the last fraction that completed and the first that did not.
 2. Stress scenes that must complete without silent corruption or be refused
-   before launch: 25 g, Fr close to 1, a polydisperse bed (size ratio 3), and
-   the largest timestep granflow accepts without forcing (100 % of the Rayleigh time).
+   before launch: 25 g, Fr close to 1, a polydisperse bed (size ratio 3), the
+   softest beads granflow accepts (an impact at the scene's expected speed overlapping
+   25 % of a diameter) and just softer ones, and the largest timestep granflow accepts
+   without forcing (100 % of the Rayleigh time).
 
 Writes benchmarks/results/stability.{csv,md}. The phases are shortened so a
 point costs seconds; these are figures, not test assertions.
@@ -44,6 +46,19 @@ def short(kind: str) -> dict:
         d["run"]["dump"]["interval"] = 0.025
     d["run"]["restart_interval"] = None
     return d
+
+
+def softest_accepted(data: dict) -> float:
+    """The Young's modulus [Pa] at which the scene's impact overlap reaches granflow's limit."""
+    from granflow.checks import MAX_OVERLAP_FRACTION, impact_overlap_fraction, softest_modulus
+    from granflow.plan import make_plan
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = scene_from_dict(data)
+    mat, plan = scene.material, make_plan(scene)
+    ov = impact_overlap_fraction(mat.youngs_modulus, mat.poisson_ratio, mat.density, plan.d_mean, plan.v_expected)
+    return softest_modulus(mat.youngs_modulus, ov, MAX_OVERLAP_FRACTION)
 
 
 def attempt(data: dict, out: Path) -> tuple[str, str, float]:
@@ -102,8 +117,20 @@ def main() -> int:
         d["geometry"]["silo_diameter"] = 0.04
         d["geometry"]["orifice_diameter"] = 0.02
         stress.append(("tiny hopper", "polydisperse 2 + 6 mm (ratio 3)", d))
+        for kind in ("hopper", "tumbler"):
+            e_min = softest_accepted(short(kind))
+            for factor, what in ((1.02, "softest accepted"), (0.98, "2 % softer than that")):
+                d = short(kind)
+                d["material"]["youngs_modulus"] = factor * e_min
+                stress.append((f"tiny {kind}", f"E = {factor * e_min:.3g} Pa, {what}", d))
         d = short("hopper"); d["run"]["timestep_fraction"] = 1.0
         stress.append(("tiny hopper", "timestep 100 % of Rayleigh (largest accepted unforced)", d))
+        for kind in ("hopper", "tumbler"):
+            e_min = softest_accepted(short(kind))
+            for factor, what in ((1.02, "softest accepted"), (0.98, "2 % softer than that")):
+                d = short(kind)
+                d["material"]["youngs_modulus"] = factor * e_min
+                stress.append((f"tiny {kind}", f"E = {factor * e_min:.3g} Pa, {what}", d))
         d = short("hopper"); d["run"]["timestep_fraction"] = 1.01
         stress.append(("tiny hopper", "timestep 101 % of Rayleigh, not forced", d))
         for scene, case, data in stress:

@@ -13,6 +13,28 @@ from .physics import is_prime
 #: Above this fraction of the Rayleigh time granflow warns; above 1.0 it refuses unless forced.
 WARN_TIMESTEP_FRACTION = 0.2
 MAX_TIMESTEP_FRACTION = 1.0
+#: Deepest expected overlap (an impact at the scene's expected speed) as a fraction of the
+#: particle diameter: above the first granflow warns, above the second it refuses (the
+#: soft-sphere picture of small overlaps no longer holds; beads interpenetrate).
+WARN_OVERLAP_FRACTION = 0.10
+MAX_OVERLAP_FRACTION = 0.25
+
+
+def impact_overlap_fraction(youngs_modulus: float, poisson_ratio: float, density: float,
+                            diameter: float, speed: float) -> float:
+    """Pure: deepest overlap / diameter of two equal spheres meeting head-on at ``speed`` [m/s]
+    (undamped Hertz; E [Pa], rho [kg/m^3], d [m]). It does not depend on d: overlaps scale
+    with the size."""
+    from .physics import hertz_impact_overlap, sphere_mass
+
+    r = diameter / 2
+    e_eff = youngs_modulus / (2.0 * (1.0 - poisson_ratio**2))
+    return hertz_impact_overlap(sphere_mass(r, density) / 2, r / 2, e_eff, speed) / diameter
+
+
+def softest_modulus(youngs_modulus: float, overlap_fraction: float, limit: float) -> float:
+    """Pure: the Young's modulus [Pa] at which the impact overlap falls to ``limit`` (overlap ~ E^-2/5)."""
+    return youngs_modulus * (overlap_fraction / limit) ** 2.5
 
 
 class SceneWarning(UserWarning):
@@ -101,5 +123,19 @@ def check_scene(scene, source: str = "scene") -> None:
         warnings.warn(f"{source}: {key}: timestep is {f:.0%} of the Rayleigh time "
                       f"(> {WARN_TIMESTEP_FRACTION:.0%}); contacts may be poorly resolved",
                       SceneWarning, stacklevel=3)
+    # --- softness: the overlap of an impact at the speed the plan expects (free fall through
+    # the insertion height in a hopper, a few times the wall speed in a drum)
+    ov = impact_overlap_fraction(mat.youngs_modulus, mat.poisson_ratio, mat.density, plan.d_mean, plan.v_expected)
+    if ov > MAX_OVERLAP_FRACTION:
+        fail("material.youngs_modulus",
+             f"{mat.youngs_modulus:.3g} Pa is too soft for this scene: beads meeting at "
+             f"{plan.v_expected:.2g} m/s would overlap {ov:.0%} of their diameter (Hertz impact), above the "
+             f"{MAX_OVERLAP_FRACTION:.0%} granflow accepts; use at least "
+             f"{softest_modulus(mat.youngs_modulus, ov, MAX_OVERLAP_FRACTION):.2g} Pa")
+    if ov > WARN_OVERLAP_FRACTION:
+        warnings.warn(f"{source}: material.youngs_modulus: beads meeting at {plan.v_expected:.2g} m/s overlap "
+                      f"{ov:.0%} of their diameter (> {WARN_OVERLAP_FRACTION:.0%}); the bed is much softer than "
+                      f"the material (at least {softest_modulus(mat.youngs_modulus, ov, WARN_OVERLAP_FRACTION):.2g} "
+                      "Pa keeps it under)", SceneWarning, stacklevel=3)
     if plan.dump_every > 0 and run.dump.interval < plan.dt:
         fail("run.dump.interval", f"{run.dump.interval} s is shorter than the timestep {plan.dt:.3g} s")

@@ -35,6 +35,16 @@ def hertz_time(m_eff: float, r_eff: float, e_eff: float, impact_velocity: float)
     return 2.87 * (m_eff**2 / (r_eff * e_eff**2 * impact_velocity)) ** 0.2
 
 
+def hertz_impact_overlap(m_eff: float, r_eff: float, e_eff: float, impact_velocity: float) -> float:
+    """Deepest overlap of an undamped Hertzian impact [m]: (15 m_eff v^2 / (16 E_eff sqrt(r_eff)))^(2/5),
+    where the impact's kinetic energy m_eff v^2 / 2 is all stored in the contact.
+
+    m_eff [kg], r_eff [m], E_eff [Pa], v [m/s] (relative normal velocity).
+    """
+    _positive(m_eff=m_eff, r_eff=r_eff, e_eff=e_eff, impact_velocity=impact_velocity)
+    return (15.0 * m_eff * impact_velocity**2 / (16.0 * e_eff * math.sqrt(r_eff))) ** 0.4
+
+
 def hertz_time_liggghts(radius: float, density: float, youngs_modulus: float, poisson_ratio: float,
                         v_max: float, v_mesh: float = 0.0) -> float:
     """Hertz time as LIGGGHTS' ``check/timestep/gran`` estimates it [s].

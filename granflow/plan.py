@@ -27,6 +27,7 @@ class Plan:
     m_mean: float  # kg, mean particle mass
     ke_threshold: float  # J, settle criterion
     skin: float  # m, neighbour skin
+    v_expected: float  # m/s, the speed the skin and the softness check are set from
     seeds: tuple[int, int, int]
     thermo_every: int
     dump_every: int
@@ -109,7 +110,8 @@ def make_plan(scene: Scene) -> Plan:
         box = (-rs - margin, rs + margin, -rs - margin, rs + margin, outlet - 2 * d_max, top + margin)
         v_exp = math.sqrt(2 * g * max(zhi, d_max))  # free fall through the insertion height
         chunk = steps(run.discharge.record_interval * 10, dt)
-        return Plan(**common, checkpoint_every=_every(run.restart_interval, chunk * dt), skin=_skin(v_exp, dt, d_max), box=box, periodic_axis=None,
+        return Plan(**common, checkpoint_every=_every(run.restart_interval, chunk * dt), skin=_skin(v_exp, dt, d_max),
+                    v_expected=v_exp, box=box, periodic_axis=None,
                     insert_zlo=zlo, insert_zhi=zhi, insert_radius=r_ins, silo_top=top, outlet_z=outlet,
                     discharge_chunk=chunk,
                     discharge_max_chunks=max(1, int(math.ceil(steps(run.discharge.duration, dt) / chunk))),
@@ -131,7 +133,7 @@ def make_plan(scene: Scene) -> Plan:
     rot_chunk = dump_every * 5  # early-stop checks every 5 frames
     rot_chunks = max(1, int(math.ceil(steps(run.rotate.duration, dt) / rot_chunk)))
     v_exp = max(omega * r, math.sqrt(g * d_max)) * 3  # wall speed, avalanches a few times faster
-    return Plan(**common, skin=_skin(v_exp, dt, d_max), box=box, periodic_axis=periodic,
+    return Plan(**common, skin=_skin(v_exp, dt, d_max), v_expected=v_exp, box=box, periodic_axis=periodic,
                 checkpoint_every=_every(run.restart_interval, rot_chunk * dt), omega=omega, period=2 * math.pi / omega, froude=fr,
                 spinup_steps=steps(run.rotate.spinup, dt) if run.rotate.spinup > 0 else 0,
                 rotate_steps=rot_chunk * rot_chunks, rotate_chunk=rot_chunk, rotate_max_chunks=rot_chunks)

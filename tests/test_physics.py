@@ -28,6 +28,16 @@ def test_hertz_time_worked_example():
     assert r == pytest.approx(1000 ** 0.4, rel=1e-9)
 
 
+def test_hertz_impact_overlap_stores_the_impact_energy():
+    m, r, e, v = 1e-5, 5e-4, 2.75e6, 1.0
+    delta = ph.hertz_impact_overlap(m, r, e, v)
+    # Hertz: F = 4/3 E* sqrt(R*) delta^(3/2); stored energy 8/15 E* sqrt(R*) delta^(5/2) = m v^2 / 2
+    assert 8 / 15 * e * math.sqrt(r) * delta**2.5 == pytest.approx(0.5 * m * v**2, rel=1e-12)
+    # (15e-5 / (16 * 2.75e6 * 0.0223607))^(2/5) = (1.5246e-10)^0.4 = exp(0.4 * -22.604) = 1.1838e-4 m
+    assert delta == pytest.approx(1.1838e-4, rel=1e-4)
+    assert ph.hertz_impact_overlap(m, r, 1000 * e, v) / delta == pytest.approx(1000 ** -0.4, rel=1e-9)
+
+
 def test_hertz_time_liggghts_convention():
     r, rho, E, nu, v = 1e-3, 2500.0, 5e6, 0.3, 1.0
     m = 4 / 3 * math.pi * r**3 * rho

@@ -119,6 +119,25 @@ def test_timestep_above_rayleigh_accepted_only_when_forced():
         assert scene_from_dict(d).run.timestep_fraction == 1.5
 
 
+def test_too_soft_beads_are_refused_with_the_modulus_that_would_do():
+    from granflow.checks import MAX_OVERLAP_FRACTION, impact_overlap_fraction
+    from granflow.plan import make_plan
+
+    ok = scene_from_dict(HOPPER)
+    plan = make_plan(ok)
+    ov = impact_overlap_fraction(5e6, 0.3, 2500.0, plan.d_mean, plan.v_expected)
+    assert 0.02 < ov < 0.10  # the default hopper: a few percent of a diameter, no warning
+    with pytest.raises(SceneError, match=r"material.youngs_modulus: 2e\+04 Pa is too soft") as e:
+        scene_from_dict(mutate(HOPPER, "material.youngs_modulus", 2e4))
+    e_min = float(str(e.value).rsplit("at least ", 1)[1].split()[0])
+    # the modulus it names is (just) accepted, and a little softer is not
+    with pytest.warns(SceneWarning, match="overlap 2[45]% of their diameter"):
+        scene_from_dict(mutate(HOPPER, "material.youngs_modulus", 1.02 * e_min))
+    assert impact_overlap_fraction(0.98 * e_min, 0.3, 2500.0, plan.d_mean, plan.v_expected) > MAX_OVERLAP_FRACTION
+    with pytest.warns(SceneWarning, match="overlap 1[0-9]% of their diameter"):
+        scene_from_dict(mutate(HOPPER, "gravity", 25.0))  # faster impacts: deeper overlaps
+
+
 def test_scene_id_normalises_types_and_ignores_name():
     a = scene_from_dict(mutate(HOPPER, "material.density", 2500))
     b = scene_from_dict(mutate(mutate(HOPPER, "material.density", 2500.0), "name", "another-name"))
