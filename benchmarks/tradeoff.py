@@ -319,18 +319,25 @@ def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *,
     return row
 
 
-def early_stop_pair(kind: str, out: Path) -> list[dict[str, Any]]:
-    """The default scene as shipped and the same scene run to its full length without early stopping."""
+#: Early-stopping targets compared with a full-length run: the shipped one first.
+EARLY_TARGETS = {"hopper": [0.02, 0.03], "tumbler": [0.5]}
+
+
+def early_stop_runs(kind: str, out: Path) -> list[dict[str, Any]]:
+    """The default scene stopped early at each of EARLY_TARGETS[kind] (hopper: the rate's
+    relative stderr, as shipped 2 %; drum: the angle's stderr in deg), then run to its full length."""
     from granflow.scene import load_yaml
 
     rows = []
-    for mode in ("early stop", "full length"):
+    for target in EARLY_TARGETS[kind] + [None]:
         d = load_yaml(ROOT / "inputs" / f"{kind}.yaml")
         if kind == "hopper":
-            d["run"]["discharge"]["target_rel_error"] = 0.02 if mode == "early stop" else None
+            d["run"]["discharge"]["target_rel_error"] = target
+            mode = "full length" if target is None else f"early stop at {target:.0%}"
         else:
-            d["run"].setdefault("rotate", {})["target_stderr_deg"] = 0.5 if mode == "early stop" else None
-        rows.append({"kind": kind, "label": f"default {kind}, {mode}"} |
+            d["run"].setdefault("rotate", {})["target_stderr_deg"] = target
+            mode = "full length" if target is None else f"early stop at {target:g} deg"
+        rows.append({"kind": kind, "label": f"default {kind}, {mode}", "target": target} |
                     run_data(kind, d, 1, out, f"{kind} {mode}", window=False))
     return rows
 
@@ -494,18 +501,24 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
 def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dict[str, Any]]],
                    sizes: list[dict[str, Any]], startup_s: float) -> str:
     lines = ["\n## Early stopping against a full-length run\n",
-             "The default scenes as shipped (hopper: stop once the rate's relative standard error is below 2 %; "
-             "drum: here with run.rotate.target_stderr_deg = 0.5) and the same scenes run to their full length.\n",
+             "The default scenes stopped early (hopper: once the rate's relative standard error is below the "
+             "target on three checks 0.05 s of discharge apart, as shipped 2 %; drum: the angle's standard error, "
+             "here run.rotate.target_stderr_deg = 0.5, checked at every frame) and the same scenes run to their "
+             "full length. Checks sit at fixed points of simulated time and the answer uses the data up to the "
+             "stopping check, so these figures do not depend on the machine's speed.\n",
              "| run | answer | engine wall s | stopped because |", "|---|---|---:|---|"]
     for r in early:
         ans = "failed: " + r["failed"] if r.get("failed") else f"{r['value']:.2f} +/- {r['stderr']:.2f} {r['unit']}"
         lines.append(f"| {r['label']} | {ans} | {r['engine_wall_s']:.0f} | {r.get('early_stop', '') or 'full length'} |")
     for kind in sorted({r["kind"] for r in early}):
-        pair = [r for r in early if r["kind"] == kind and not r.get("failed")]
-        if len(pair) == 2:
-            a, b = pair
-            z = (a["value"] - b["value"]) / math.hypot(a["stderr"], b["stderr"])
-            lines.append(f"\n{kind}: early stopping saves {1 - a['engine_wall_s'] / b['engine_wall_s']:.0%} of the "
+        ok = [r for r in early if r["kind"] == kind and not r.get("failed")]
+        full = next((r for r in ok if r.get("target") is None), None)
+        for a in (r for r in ok if r.get("target") is not None and full is not None):
+            if not a.get("early_stop"):
+                lines.append(f"\n{a['label']}: the target was not reached before the end of the run; no saving.")
+                continue
+            z = (a["value"] - full["value"]) / math.hypot(a["stderr"], full["stderr"])
+            lines.append(f"\n{a['label']}: saves {1 - a['engine_wall_s'] / full['engine_wall_s']:.0%} of the "
                          f"wall time; the answers differ by {z:+.1f} sigma.")
     lines += ["\n## granflow's own overhead\n",
               "Seconds granflow spends around the engine's loop, per run: rendering (deck, plan, meshes from the "
@@ -553,7 +566,7 @@ def estimate_s(kind: str, data: dict[str, Any]) -> float:
 
 def _job(job: tuple[str, Any, Any]) -> Any:
     what, a, b = job
-    return measure(a, b[0], b[1]) if what == "point" else early_stop_pair(a, b)
+    return measure(a, b[0], b[1]) if what == "point" else early_stop_runs(a, b)
 
 
 def jobs_for(kinds: list[str], grid: str, seed: int | None, out: Path) -> tuple[list[tuple], list[tuple]]:

@@ -10,7 +10,8 @@ criterion is evaluated at fixed points of simulated progress (every :data:`CHECK
 rows of the hopper's massflow table after ``min_duration``; every drum frame after
 ``min_frames``), each on the data up to that point only, in order, however many of them
 have passed since the last poll. The run's answer is then computed from the data up to
-the point that stopped it (``until_s`` / ``frames_used`` in the manifest's ``early_stop``);
+the point that stopped it (``until_s`` / ``frames_used`` in the manifest's ``early_stop``;
+the hopper's rate from the flow's onset to the stop, :func:`granflow.flowrate.running_rate`);
 what the engine wrote while the stop was on its way is kept but not analysed. The same
 engine output therefore always gives the same stop and the same answer.
 """
@@ -50,20 +51,19 @@ def hopper_meets_target(t: np.ndarray, mass: np.ndarray, count: np.ndarray, unti
                         run: DischargePhase) -> tuple[bool, float | None]:
     """Pure: whether the rows up to ``until`` [s] measure a steady rate to the target relative
     error, and that relative error (None where no steady rate can be measured yet)."""
-    from .flowrate import discharge_rate, rows_until
+    from .flowrate import rows_until, running_rate
 
-    sel = rows_until(t, until, run.record_interval)
-    if int(sel.sum()) < 20:
+    if int(rows_until(t, until, run.record_interval).sum()) < 20:
         return False, None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = discharge_rate(t[sel], mass[sel], count[sel])
+            res = running_rate(t, mass, count, until, run.record_interval)
     except (GranflowError, ValueError):
         return False, None
     w0, w1 = res.window_s
     if w1 - w0 < 0.5 * until or not res.mass_rate_kg_s or res.mass_rate_stderr_kg_s is None:
-        return False, None  # the steady part is not established yet: the window may still move
+        return False, None  # most of the table is still start-up
     rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
     return rel < float(run.target_rel_error or 0.0), rel
 

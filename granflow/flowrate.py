@@ -272,6 +272,54 @@ def discharge_rate(t: Sequence[float], mass: Sequence[float] | None, count: Sequ
                           n_batches=B, n_samples=n, source=source)
 
 
+def onset_window(t: Sequence[float], y: Sequence[float], *, smooth_s: float = 0.1,
+                 tolerance: float = 0.1) -> tuple[float, float]:
+    """Steady part of a discharge still under way: from the flow's onset to the last sample [s].
+
+    For a table that ends while the silo is still flowing (a run stopped early, or one being
+    watched). Reference rate: the mean rate over the second half of the table's time span.
+    Onset: the first sample whose local rate (OLS over ``smooth_s`` [s]) is within
+    ``tolerance`` of it. Unlike :func:`steady_window` the end is never cut by a passing
+    fluctuation, so the window only grows as the table does. AnalysisError if the flow has
+    no onset yet, or if the last ``smooth_s`` runs below ``1 - 2 tolerance`` of the rest of
+    the second half (the silo is emptying: use :func:`steady_window` on the whole discharge).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.size < 10:
+        raise AnalysisError(f"need at least 10 samples of the cumulative discharge, got {t.size}")
+    t_end = float(t[-1])
+    half_t = 0.5 * (t_end + float(t[0]))
+    ref = (y[-1] - float(np.interp(half_t, t, y))) / (t_end - half_t)
+    if ref <= 0:
+        raise AnalysisError("nothing was discharged in the second half of the table")
+    t_tail = t_end - smooth_s
+    if t_tail - half_t >= smooth_s:  # the last smooth_s against the rest of the second half
+        y_tail = float(np.interp(t_tail, t, y))
+        before = (y_tail - float(np.interp(half_t, t, y))) / (t_tail - half_t)
+        if (y[-1] - y_tail) / smooth_s < (1.0 - 2.0 * tolerance) * before:
+            raise AnalysisError("the discharge rate is falling at the end of the table (the silo is emptying)")
+    slopes = _local_slopes(t, y, 0.5 * smooth_s)
+    ok = np.nonzero(np.isfinite(slopes) & (slopes >= (1.0 - tolerance) * ref))[0]
+    if ok.size == 0:
+        raise AnalysisError("the discharge has not reached a steady rate yet")
+    return float(t[ok[0]]), t_end
+
+
+def running_rate(t: np.ndarray, mass: np.ndarray | None, count: np.ndarray | None, until: float,
+                 record_interval: float, n_batches: int = 10, **kw) -> FlowRateResult:
+    """Pure: the discharge rate of the rows up to ``until`` [s] over :func:`onset_window`: what
+    an early stop decides on, and the answer of a run it stopped."""
+    sel = rows_until(t, until, record_interval)
+    primary = mass if mass is not None else count
+    if primary is None:
+        raise AnalysisError("need a cumulative mass or count to measure a discharge rate")
+    window = onset_window(np.asarray(t)[sel], np.asarray(primary)[sel])
+    return discharge_rate(np.asarray(t)[sel], None if mass is None else np.asarray(mass)[sel],
+                          None if count is None else np.asarray(count)[sel], window=window,
+                          n_batches=n_batches, **kw)
+
+
 def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarray:
     """Pure: mask of the massflow rows at or before ``until`` [s], with half a
     ``record_interval`` [s] of slack for the engine's rounding of times."""
@@ -281,14 +329,12 @@ def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarra
 def flowrate_from_massflow(path: PathLike, *, until_s: float | None = None, record_interval: float = 0.0,
                            **kw) -> FlowRateResult:
     """Steady discharge rate from a ``massflow.txt`` table; keywords as :func:`discharge_rate`.
-    ``until_s``: use only the rows up to that discharge time [s] (within half a
-    ``record_interval`` [s]), as for a run stopped early."""
+    ``until_s``: a run stopped early at that discharge time [s]: only the rows up to it
+    (within half a ``record_interval`` [s]), from the flow's onset (:func:`running_rate`)."""
     tab = read_massflow(path)
-    t, m, n = tab.time, tab.mass, tab.count
     if until_s is not None:
-        sel = rows_until(t, until_s, record_interval)
-        t, m, n = t[sel], m[sel], n[sel]
-    return discharge_rate(t, m, n, source=tab.source, **kw)
+        return running_rate(tab.time, tab.mass, tab.count, until_s, record_interval, source=tab.source, **kw)
+    return discharge_rate(tab.time, tab.mass, tab.count, source=tab.source, **kw)
 
 
 # --------------------------------------------------------------------------- from dumps

@@ -13,7 +13,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from dumpgen import DrumScene, SynthFrame, discharge_series, frame_text  # noqa: E402
 
 from granflow.earlystop import CHECK_ROWS, CONFIRM, EarlyStop, first_hopper_stop, hopper_checkpoint  # noqa: E402
-from granflow.flowrate import discharge_rate, flowrate_from_massflow  # noqa: E402
+from granflow.errors import AnalysisError  # noqa: E402
+from granflow.flowrate import flowrate_from_massflow, onset_window, running_rate  # noqa: E402
 from granflow.plan import make_plan  # noqa: E402
 from granflow.scene import load_yaml, scene_from_dict  # noqa: E402
 
@@ -82,14 +83,25 @@ def test_a_stopped_hopper_is_analysed_up_to_its_stop(tmp_path: Path) -> None:
     stop = first_hopper_stop(t, m, n, scene.run.discharge)
     write_rows(tmp_path / "massflow.txt", t, m, n)
     part = flowrate_from_massflow(tmp_path / "massflow.txt", until_s=stop["until_s"], record_interval=0.005)
-    sel = t <= stop["until_s"] + 0.0025
-    direct = discharge_rate(t[sel], m[sel], n[sel])
-    assert part.mass_rate_kg_s == pytest.approx(direct.mass_rate_kg_s)
-    assert part.window_s[1] <= stop["until_s"] + 0.0025
+    # from the flow's onset (after the 0.02-0.07 s ramp) to the stop, to the error the stop required
+    assert 0.05 < part.window_s[0] < 0.2 and part.window_s[1] == pytest.approx(stop["until_s"], abs=0.003)
     assert part.mass_rate_stderr_kg_s / part.mass_rate_kg_s < scene.run.discharge.target_rel_error
     whole = flowrate_from_massflow(tmp_path / "massflow.txt")
     assert whole.window_s[1] > stop["until_s"] + 0.5  # the rows after the stop exist and are left out
-    assert part.mass_rate_kg_s == pytest.approx(0.02, rel=0.1)  # the known steady rate
+    assert part.mass_rate_kg_s != whole.mass_rate_kg_s
+
+
+def test_running_rate_known_answer_and_an_emptying_silo() -> None:
+    t, m = discharge_series(0.02, 2.5, 0.005, t_start=0.1, t_ramp=0.1, t_empty=1.5, tau_empty=0.1,
+                            noise=0.02, rng=np.random.default_rng(2))
+    w0, w1 = onset_window(t[t <= 1.0], m[t <= 1.0])
+    assert 0.15 < w0 < 0.25 and w1 == pytest.approx(1.0)  # the ramp reaches 90 % at 0.19 s
+    r = running_rate(t, m, None, 1.0, 0.005)
+    assert r.mass_rate_kg_s == pytest.approx(0.02, rel=0.01)
+    with pytest.raises(AnalysisError, match="emptying"):
+        onset_window(t[t <= 1.7], m[t <= 1.7])  # the rate decays from 1.5 s on
+    with pytest.raises(AnalysisError, match="not reached a steady rate"):
+        onset_window(t[t <= 0.16], m[t <= 0.16])  # still ramping up
 
 
 def test_no_stop_when_the_target_is_out_of_reach() -> None:
