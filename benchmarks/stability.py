@@ -125,12 +125,6 @@ def main() -> int:
                 stress.append((f"tiny {kind}", f"E = {factor * e_min:.3g} Pa, {what}", d))
         d = short("hopper"); d["run"]["timestep_fraction"] = 1.0
         stress.append(("tiny hopper", "timestep 100 % of Rayleigh (largest accepted unforced)", d))
-        for kind in ("hopper", "tumbler"):
-            e_min = softest_accepted(short(kind))
-            for factor, what in ((1.02, "softest accepted"), (0.98, "2 % softer than that")):
-                d = short(kind)
-                d["material"]["youngs_modulus"] = factor * e_min
-                stress.append((f"tiny {kind}", f"E = {factor * e_min:.3g} Pa, {what}", d))
         d = short("hopper"); d["run"]["timestep_fraction"] = 1.01
         stress.append(("tiny hopper", "timestep 101 % of Rayleigh, not forced", d))
         for scene, case, data in stress:
