@@ -31,6 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="engine timestep [s], converts timestep numbers to time when the dump has no ITEM: TIME")
     sp.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"),
                     help="use this window [s] instead of finding the steady window automatically")
+    sp.add_argument("--until", type=float, metavar="T",
+                    help="massflow table of a run stopped early at discharge time T [s] (its manifest's "
+                         "early_stop.until_s): only the rows up to T, from the flow's onset, as granflow "
+                         "analyses such a run")
     sp.add_argument("--json", action="store_true", help="print the result as JSON")
     sp.add_argument("--progress", action="store_true", help="show a progress bar while reading dumps")
     sp.set_defaults(func=cmd_flowrate)
@@ -80,9 +84,11 @@ def cmd_flowrate(args: argparse.Namespace) -> int:
 
     kw = {"window": tuple(args.window)} if args.window else {}
     if len(args.paths) == 1 and is_massflow_table(args.paths[0]):
-        res = flowrate_from_massflow(args.paths[0], **kw)
+        res = flowrate_from_massflow(args.paths[0], until_s=args.until, **kw)
         kind = "massflow table"
     else:
+        if args.until is not None:
+            raise AnalysisError("--until works on a massflow table, not on dumps")
         if any(is_massflow_table(p) for p in args.paths):
             raise DumpError("give either one massflow table or dump files, not a mix")
         if args.outlet_z is None:

@@ -326,14 +326,18 @@ def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarra
     return np.asarray(t) <= until + 0.5 * record_interval
 
 
-def flowrate_from_massflow(path: PathLike, *, until_s: float | None = None, record_interval: float = 0.0,
+def flowrate_from_massflow(path: PathLike, *, until_s: float | None = None, record_interval: float | None = None,
                            **kw) -> FlowRateResult:
     """Steady discharge rate from a ``massflow.txt`` table; keywords as :func:`discharge_rate`.
     ``until_s``: a run stopped early at that discharge time [s]: only the rows up to it
-    (within half a ``record_interval`` [s]), from the flow's onset (:func:`running_rate`)."""
+    (within half a ``record_interval`` [s], by default the table's median row spacing),
+    from the flow's onset (:func:`running_rate`)."""
     tab = read_massflow(path)
     if until_s is not None:
-        return running_rate(tab.time, tab.mass, tab.count, until_s, record_interval, source=tab.source, **kw)
+        if kw.get("window") is not None:
+            raise AnalysisError("give a window or the time the run was stopped (until), not both")
+        ri = float(np.median(np.diff(tab.time))) if record_interval is None else record_interval
+        return running_rate(tab.time, tab.mass, tab.count, until_s, ri, source=tab.source, **kw)
     return discharge_rate(tab.time, tab.mass, tab.count, source=tab.source, **kw)
 
 

@@ -141,3 +141,25 @@ def test_drum_stop_is_the_same_however_the_frames_were_polled(tmp_path: Path) ->
         stops.append(stop.stopped)
     assert stops[0] is not None and 4 + CONFIRM - 1 <= stops[0]["frames_used"] < 24
     assert all(s is not None and s["frames_used"] == stops[0]["frames_used"] for s in stops)
+
+
+def test_cli_until_repeats_the_analysis_of_a_stopped_run(tmp_path: Path, capsys) -> None:
+    import json
+
+    from granflow.cli import build_parser
+
+    scene = hopper_scene()
+    t, m, n = massflow()
+    stop = first_hopper_stop(t, m, n, scene.run.discharge)
+    write_rows(tmp_path / "massflow.txt", t, m, n)
+    args = build_parser().parse_args(["flowrate", str(tmp_path / "massflow.txt"), "--until", str(stop["until_s"]),
+                                      "--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    ref = running_rate(t, m, n, stop["until_s"], 0.005)
+    assert out["mass_rate_kg_s"] == pytest.approx(ref.mass_rate_kg_s, rel=1e-6)  # the table holds 9 digits
+    assert out["window_s"][1] == pytest.approx(stop["until_s"], abs=0.003)
+    args = build_parser().parse_args(["flowrate", str(tmp_path / "massflow.txt"), "--until", "0.8",
+                                      "--window", "0.2", "0.5"])
+    with pytest.raises(AnalysisError, match="not both"):
+        args.func(args)
