@@ -67,9 +67,11 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
     # reference and the cheapest candidates are replicated over fills ("replicate": (E, dt) ->
     # number of seeds) so that fill-to-fill scatter is in their error bars.
     "stiff": {
-        kind: {"reference": (5.0e8, 0.10), "E": [5.0e8, 5.0e7, 5.0e6], "dt": [0.05, 0.10, 0.20, 0.40],
-               "engine": [], "np": [], "interval": [], "extra": [(5.0e7, 0.40), (5.0e7, 0.20)],
-               "replicate": {(5.0e8, 0.10): 3, (5.0e7, 0.40): 4, (5.0e6, 0.40): 4}}
+        kind: {"reference": (5.0e8, 0.10), "E": [5.0e9, 5.0e8, 5.0e7, 5.0e6],
+               "dt": [0.05, 0.10, 0.20, 0.40], "engine": [], "np": [], "interval": [],
+               "extra": [(5.0e7, 0.80), (5.0e7, 0.60), (5.0e7, 0.40), (5.0e7, 0.20)],
+               "replicate": {(5.0e8, 0.10): 3, (5.0e7, 0.80): 4, (5.0e7, 0.60): 4, (5.0e7, 0.40): 4,
+                             (5.0e6, 0.40): 4}}
         for kind in ("hopper", "tumbler")
     },
 }
