@@ -501,8 +501,60 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
     return "\n".join(lines) + "\n"
 
 
+def replay_early_stops(out: Path) -> list[dict[str, Any]]:
+    """Early stopping replayed on every full-length default-hopper table under ``out``: for each
+    target of EARLY_TARGETS, how many runs it stops, when, and how far the stopped answer sits
+    from the same run's HOPPER_WINDOW rate in units of its own error (the decision depends
+    only on the table, so this is what those runs would have done)."""
+    import json
+    import statistics
+    import warnings
+
+    from granflow.earlystop import first_hopper_stop
+    from granflow.flowrate import batch_rate, read_massflow, running_rate
+    from granflow.scene import load_yaml, scene_from_dict
+
+    import hashlib
+
+    tables, seen = [], set()
+    for man in sorted(Path(out).rglob("manifest.json")):
+        try:
+            m = json.loads(man.read_text())
+        except (OSError, ValueError):
+            continue
+        if m.get("name") != "hopper-default" or m.get("early_stop"):
+            continue
+        path = man.parent / "massflow.txt"
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()  # scenes that differ only in the target
+        tab = read_massflow(path)
+        if tab.time[-1] >= HOPPER_WINDOW[1] and digest not in seen:
+            seen.add(digest)
+            tables.append(tab)
+    rows = []
+    for target in EARLY_TARGETS["hopper"]:
+        d = load_yaml(ROOT / "inputs" / "hopper.yaml")
+        d["run"]["discharge"]["target_rel_error"] = target
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            run = scene_from_dict(d).run.discharge
+            stops, z = [], []
+            for tab in tables:
+                st = first_hopper_stop(tab.time, tab.mass, tab.count, run)
+                if st is None:
+                    continue
+                r = running_rate(tab.time, tab.mass, tab.count, st["until_s"], run.record_interval)
+                full = batch_rate(tab.time, tab.mass, HOPPER_WINDOW)[0]
+                stops.append(st["until_s"])
+                z.append((r.mass_rate_kg_s - full) / r.mass_rate_stderr_kg_s)
+        rows.append({"target": target, "runs": len(tables), "stopped": len(stops),
+                     "median_stop_s": statistics.median(stops) if stops else float("nan"),
+                     "z_mean": statistics.fmean(z) if z else float("nan"),
+                     "z_sd": statistics.stdev(z) if len(z) > 1 else float("nan")})
+    return rows
+
+
 def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dict[str, Any]]],
-                   sizes: list[dict[str, Any]], startup_s: float) -> str:
+                   sizes: list[dict[str, Any]], startup_s: float, replay: list[dict[str, Any]] | None = None) -> str:
     lines = ["\n## Early stopping against a full-length run\n",
              "The default scenes stopped early (hopper: once the rate's relative standard error is below the "
              "target on three checks 0.05 s of discharge apart, as shipped 2 %; drum: the angle's standard error, "
@@ -523,6 +575,15 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
             z = (a["value"] - full["value"]) / math.hypot(a["stderr"], full["stderr"])
             lines.append(f"\n{a['label']}: saves {1 - a['engine_wall_s'] / full['engine_wall_s']:.0%} of the "
                          f"wall time; the answers differ by {z:+.1f} sigma.")
+    if replay:
+        lines += ["\nReplayed on the discharge tables of every full-length default-hopper run of the benchmark "
+                  f"(any modulus and step, {replay[0]['runs']} tables; the decision depends only on the table): "
+                  f"how often each target stops a run, when, and how far the stopped answer sits from the same "
+                  f"run's {HOPPER_WINDOW[0]}-{HOPPER_WINDOW[1]} s rate, in units of its own error.\n",
+                  "| target | runs stopped | median stop [s of discharge] | (early - full) / sigma: mean | sd |",
+                  "|---|---:|---:|---:|---:|"]
+        lines += [f"| {r['target']:.0%} | {r['stopped']} of {r['runs']} | {r['median_stop_s']:.2f} | "
+                  f"{r['z_mean']:+.2f} | {r['z_sd']:.2f} |" for r in replay]
     lines += ["\n## granflow's own overhead\n",
               "Seconds granflow spends around the engine's loop, per run: rendering (deck, plan, meshes from the "
               "cache), following the log with the stability and early-stop checks, the analysis and the manifest; "
@@ -656,7 +717,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     subprocess.run([sys.executable, "-m", "granflow", "--version"], capture_output=True, check=False)
     startup_s = time.monotonic() - t0
-    text = report(rows_by_kind, args, version, scatter) + extra_sections(early, rows_by_kind, sizes, startup_s)
+    replay = replay_early_stops(args.out) if "hopper" in args.kinds else []
+    text = (report(rows_by_kind, args, version, scatter)
+            + extra_sections(early, rows_by_kind, sizes, startup_s, replay))
     (RESULTS / f"{stem}.md").write_text(text)
     plot(rows_by_kind, RESULTS / f"{stem}.png")
     print(text)

@@ -150,3 +150,25 @@ def test_a_failed_run_counts_for_throughput_only_if_its_engine_finished(tmp_path
     assert t.engine_finished(ok) and t.engine_finished(old) and not t.engine_finished(crashed)
     (old / "log.liggghts").write_text("Loop time of 1 on 1 procs\n")  # killed before the end
     assert not t.engine_finished(old)
+
+
+def test_early_stops_replayed_on_recorded_tables(tmp_path: Path) -> None:
+    import json
+
+    import numpy as np
+    sys.path.insert(0, str(Path(__file__).parent))
+    from dumpgen import discharge_series
+
+    for i, seed in enumerate((1, 2, 2)):  # the third is the second again (a scene differing only in its target)
+        d = tmp_path / f"hopper-{i}"
+        d.mkdir()
+        time_s, mass = discharge_series(0.0175, 1.5, 0.005, t_start=0.02, t_ramp=0.05, t_empty=1.3,
+                                        tau_empty=0.1, noise=0.2, rng=np.random.default_rng(seed))
+        (d / "massflow.txt").write_text("".join(f"{a:.6g} {b:.9g} {round(b / 1e-5)}\n"
+                                                for a, b in zip(time_s, mass)))
+        (d / "manifest.json").write_text(json.dumps({"name": "hopper-default", "early_stop": None}))
+    rows = t.replay_early_stops(tmp_path)
+    assert [r["target"] for r in rows] == t.EARLY_TARGETS["hopper"]
+    assert all(r["runs"] == 2 for r in rows)  # the duplicate table counted once
+    loose = rows[-1]
+    assert loose["stopped"] == 2 and 0.3 <= loose["median_stop_s"] < 1.1
