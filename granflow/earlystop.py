@@ -137,12 +137,14 @@ class EarlyStop:
         if self.stopped is not None or not self.enabled:
             return
         try:
-            if isinstance(self.scene.geometry, Hopper):
-                verdict = self._hopper() if phase == "discharge" else None
-            else:
-                verdict = self._tumbler(final) if phase == "measure" else None
-        except (GranflowError, ValueError, OSError):
-            verdict = None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # e.g. a frame cut short while the engine writes it
+                if isinstance(self.scene.geometry, Hopper):
+                    verdict = self._hopper() if phase == "discharge" else None
+                else:
+                    verdict = self._tumbler(final) if phase == "measure" else None
+        except (GranflowError, ValueError, OSError, StopIteration):
+            verdict = None  # a file still being written: the same checks are made at the next look
         if verdict is not None:
             if final:
                 verdict["found_after_engine_end"] = True  # the engine ran past it before it was seen

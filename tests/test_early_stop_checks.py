@@ -163,3 +163,20 @@ def test_cli_until_repeats_the_analysis_of_a_stopped_run(tmp_path: Path, capsys)
                                       "--window", "0.2", "0.5"])
     with pytest.raises(AnalysisError, match="not both"):
         args.func(args)
+
+
+def test_a_frame_still_being_written_is_read_at_the_next_look(tmp_path: Path) -> None:
+    d = load_yaml(SCENES / "tiny_tumbler.yaml")
+    d["run"]["rotate"] = {"spinup": 0.1, "duration": 5.0, "target_stderr_deg": 0.6, "min_frames": 4}
+    scene = scene_from_dict(d)
+    texts = drum_frames(tmp_path, 8)
+    (tmp_path / "dump").mkdir()
+    stop = EarlyStop(scene, make_plan(scene), tmp_path, every_s=0.0)
+    for j, text in enumerate(texts[:5]):
+        (tmp_path / "dump" / f"frame.{1000 * (j + 1)}.dump").write_text(text)
+    (tmp_path / "dump" / "frame.3000.dump").write_text(texts[2][:40])  # cut short, as if mid-write
+    stop(State("measure"))
+    assert stop.stopped is None and len(stop._angles) == 2  # up to the broken frame, nothing guessed
+    (tmp_path / "dump" / "frame.3000.dump").write_text(texts[2])
+    stop(State("measure"))
+    assert len(stop._angles) == 4  # the newest file is left for the next look
