@@ -201,15 +201,11 @@ class EarlyStop:
                 if r is None:
                     raise AnalysisError(f"{files[i].name}: no 'radius' column")
                 d = float(2 * np.median(r))
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    self._frame_geometry = (d, _axial_range(fr.column("y"), d / 2, 2.0))  # the drum axis is y
+                self._frame_geometry = (d, _axial_range(fr.column("y"), d / 2, 2.0))  # the drum axis is y
             d, ax = self._frame_geometry
             try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    res = repose_angle([fr], "y", (0.0, 0.0), geo.radius, diameter=d, axial_range=ax,
-                                       omega=self.plan.omega, froude=self.plan.froude)
+                res = repose_angle([fr], "y", (0.0, 0.0), geo.radius, diameter=d, axial_range=ax,
+                                   omega=self.plan.omega, froude=self.plan.froude)
                 self._angles.append((i, res.per_frame_deg[0]))
             except AnalysisError:
                 self._angles.append((i, None))  # no free surface in this frame
