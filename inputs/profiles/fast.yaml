@@ -4,15 +4,16 @@
 # Rayleigh time, three fills (benchmarks/results/tradeoff_stiff.md, 2026-12-14,
 # LIGGGHTS 3.8.0, default scenes).
 #   hopper : the default beads (5 MPa) at 40 % of the Rayleigh time:
-#            25.6x cheaper than the reference, rate -0.6 % +/- 1.9 % (4 fills)
-#   tumbler: 10x stiffer beads (50 MPa) at 40 %: 9.6x cheaper, angle -0.52 +/- 0.46 deg
-#            (4 fills). The default 5 MPa beads read about 1.1 deg low at any timestep,
-#            so the drum's fast setting costs about what the default scene costs
-#            (184 against 165 core-s) and is twice as close to the stiff reference.
+#            25.6x cheaper than the reference, rate -0.6 % +/- 2.0 % (4 fills)
+#   tumbler: 10x stiffer beads (50 MPa) at 80 %: 16.6x cheaper, angle -0.53 +/- 0.41 deg
+#            (4 fills; 60 % gives 13.5x at -0.43 +/- 0.43). The default 5 MPa beads read
+#            about 1.1 deg low at any timestep, so the drum's fast setting is stiffer beads at a
+#            long step: it costs less than the default scene (107 against 165 core-s) at half
+#            its error.
 # Tuned on the default scenes: softer grains tolerate less (make stability: 1 MPa fails at 60 %).
 #   granflow run inputs/hopper.yaml --profile fast
 hopper:
   run.timestep_fraction: 0.4
 tumbler:
   material.youngs_modulus: 5.0e7
-  run.timestep_fraction: 0.4
+  run.timestep_fraction: 0.8
