@@ -129,12 +129,12 @@ def check_scene(scene, source: str = "scene") -> None:
     if ov > MAX_OVERLAP_FRACTION:
         fail("material.youngs_modulus",
              f"{mat.youngs_modulus:.3g} Pa is too soft for this scene: beads meeting at "
-             f"{plan.v_expected:.2g} m/s would overlap {ov:.0%} of their diameter (Hertz impact), above the "
+             f"{plan.v_expected:.2g} m/s would overlap {ov:.1%} of their diameter (Hertz impact), above the "
              f"{MAX_OVERLAP_FRACTION:.0%} granflow accepts; use at least "
              f"{softest_modulus(mat.youngs_modulus, ov, MAX_OVERLAP_FRACTION):.2g} Pa")
     if ov > WARN_OVERLAP_FRACTION:
         warnings.warn(f"{source}: material.youngs_modulus: beads meeting at {plan.v_expected:.2g} m/s overlap "
-                      f"{ov:.0%} of their diameter (> {WARN_OVERLAP_FRACTION:.0%}); the bed is much softer than "
+                      f"{ov:.1%} of their diameter (> {WARN_OVERLAP_FRACTION:.0%}); the bed is much softer than "
                       f"the material (at least {softest_modulus(mat.youngs_modulus, ov, WARN_OVERLAP_FRACTION):.2g} "
                       "Pa keeps it under)", SceneWarning, stacklevel=3)
     if plan.dump_every > 0 and run.dump.interval < plan.dt:

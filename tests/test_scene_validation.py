@@ -131,10 +131,10 @@ def test_too_soft_beads_are_refused_with_the_modulus_that_would_do():
         scene_from_dict(mutate(HOPPER, "material.youngs_modulus", 2e4))
     e_min = float(str(e.value).rsplit("at least ", 1)[1].split()[0])
     # the modulus it names is (just) accepted, and a little softer is not
-    with pytest.warns(SceneWarning, match="overlap 2[45]% of their diameter"):
+    with pytest.warns(SceneWarning, match=r"overlap 2[45]\.\d% of their diameter"):
         scene_from_dict(mutate(HOPPER, "material.youngs_modulus", 1.02 * e_min))
     assert impact_overlap_fraction(0.98 * e_min, 0.3, 2500.0, plan.d_mean, plan.v_expected) > MAX_OVERLAP_FRACTION
-    with pytest.warns(SceneWarning, match="overlap 1[0-9]% of their diameter"):
+    with pytest.warns(SceneWarning, match=r"overlap 1\d\.\d% of their diameter"):
         scene_from_dict(mutate(HOPPER, "gravity", 25.0))  # faster impacts: deeper overlaps
 
 
