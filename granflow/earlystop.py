@@ -72,32 +72,31 @@ def first_hopper_stop(t: np.ndarray, mass: np.ndarray, count: np.ndarray,
                       run: DischargePhase) -> dict[str, Any] | None:
     """Pure: the early stop a whole massflow table calls for (None: it never does). What the
     watcher decides while the run goes on, in one call; for tests and for checking a run."""
-    checks = _Checks()
-    k = 0
-    while hopper_checkpoint(k, run) <= t[-1] + 0.5 * run.record_interval:
-        until = hopper_checkpoint(k, run)
-        ok, rel = hopper_meets_target(t, mass, count, until, run)
-        if checks.record(ok):
-            return _hopper_verdict(until, rel, run)
-        k += 1
-    return None
-
-
-def _hopper_verdict(until: float, rel: float | None, run: DischargePhase) -> dict[str, Any]:
-    return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
-            "until_s": float(until), "discharge_time_s": float(until)}
+    return _Checks().hopper(t, mass, count, run)
 
 
 class _Checks:
-    """Counts consecutive checks that met the target."""
+    """The checks made so far: the next checkpoint and how many in a row met the target."""
 
     def __init__(self) -> None:
+        self.k = 0  # next hopper checkpoint; for a drum, the next frame count minus min_frames
         self.below = 0
 
     def record(self, ok: bool) -> bool:
         """Record one check; True once CONFIRM checks in a row have met the target."""
+        self.k += 1
         self.below = self.below + 1 if ok else 0
         return self.below >= CONFIRM
+
+    def hopper(self, t: np.ndarray, mass: np.ndarray, count: np.ndarray,
+               run: DischargePhase) -> dict[str, Any] | None:
+        """Make every hopper check the table reaches that is not made yet; the stop, if one calls for it."""
+        while (until := hopper_checkpoint(self.k, run)) <= t[-1] + 0.5 * run.record_interval:
+            ok, rel = hopper_meets_target(t, mass, count, until, run)
+            if self.record(ok):
+                return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
+                        "until_s": float(until)}
+        return None
 
 
 class EarlyStop:
@@ -109,8 +108,7 @@ class EarlyStop:
         self._next = 0.0
         self.stopped: dict | None = None
         self._checks = _Checks()
-        self._k = 0  # next hopper checkpoint, or next drum frame count minus min_frames
-        self._angles: list[tuple[int, float | None]] = []  # (file index, angle or None) per drum frame
+        self._angles: list[float | None] = []  # per drum frame seen, in order (None: no surface)
         self._frame_geometry: tuple[float, tuple[float, float]] | None = None
         write_control(run_dir, False)
 
@@ -155,15 +153,8 @@ class EarlyStop:
     def _hopper(self) -> dict | None:
         from .flowrate import read_massflow
 
-        run = self.scene.run.discharge
         tab = read_massflow(self.run_dir / "massflow.txt")
-        while hopper_checkpoint(self._k, run) <= tab.time[-1] + 0.5 * run.record_interval:
-            until = hopper_checkpoint(self._k, run)
-            self._k += 1
-            ok, rel = hopper_meets_target(tab.time, tab.mass, tab.count, until, run)
-            if self._checks.record(ok):
-                return _hopper_verdict(until, rel, run)
-        return None
+        return self._checks.hopper(tab.time, tab.mass, tab.count, self.scene.run.discharge)
 
     def _tumbler(self, final: bool) -> dict | None:
         from .repose import correlated_mean
@@ -173,14 +164,12 @@ class EarlyStop:
         if not final:
             files = files[:-1]  # the newest may still be being written
         self._add_angles(files)
-        while rot.min_frames + self._k <= len(self._angles):
-            n = rot.min_frames + self._k
-            self._k += 1
-            angles = [a for _, a in self._angles[:n] if a is not None]
+        while (n := rot.min_frames + self._checks.k) <= len(self._angles):
+            angles = [a for a in self._angles[:n] if a is not None]
             se = correlated_mean(angles)[1] if len(angles) >= 3 else None
             if self._checks.record(se is not None and se < rot.target_stderr_deg):
                 return {"reason": f"angle stderr {se:.3g} deg < {rot.target_stderr_deg} on {CONFIRM} checks",
-                        "frames": n, "frames_used": n}
+                        "frames_used": n}
         return None
 
     def _add_angles(self, files: list[Path]) -> None:
@@ -195,7 +184,7 @@ class EarlyStop:
             fr = next(iter(read_frames(files[i])))
             if self._frame_geometry is None:
                 if fr.natoms == 0:
-                    self._angles.append((i, None))
+                    self._angles.append(None)
                     continue
                 r = fr.radii(None)
                 if r is None:
@@ -206,9 +195,9 @@ class EarlyStop:
             try:
                 res = repose_angle([fr], "y", (0.0, 0.0), geo.radius, diameter=d, axial_range=ax,
                                    omega=self.plan.omega, froude=self.plan.froude)
-                self._angles.append((i, res.per_frame_deg[0]))
+                self._angles.append(res.per_frame_deg[0])
             except AnalysisError:
-                self._angles.append((i, None))  # no free surface in this frame
+                self._angles.append(None)  # no free surface in this frame
 
 
 def analysed_part(early_stop: dict | None) -> tuple[float | None, int | None]:
