@@ -177,7 +177,7 @@ class EarlyStop:
         the first frame, as :func:`granflow.repose.repose_angle` takes them over a run."""
         from .dumps import read_frames
         from .errors import AnalysisError
-        from .repose import _axial_range, repose_angle
+        from .repose import first_frame_scale, repose_angle
 
         geo = self.scene.geometry
         for i in range(len(self._angles), len(files)):
@@ -186,11 +186,7 @@ class EarlyStop:
                 if fr.natoms == 0:
                     self._angles.append(None)
                     continue
-                r = fr.radii(None)
-                if r is None:
-                    raise AnalysisError(f"{files[i].name}: no 'radius' column")
-                d = float(2 * np.median(r))
-                self._frame_geometry = (d, _axial_range(fr.column("y"), d / 2, 2.0))  # the drum axis is y
+                self._frame_geometry = first_frame_scale(fr, "y")  # the drum axis is y
             d, ax = self._frame_geometry
             try:
                 res = repose_angle([fr], "y", (0.0, 0.0), geo.radius, diameter=d, axial_range=ax,

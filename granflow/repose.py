@@ -323,6 +323,21 @@ def _s_shape(mean_resid: np.ndarray, chord_half: float) -> float | None:
 # --------------------------------------------------------------------------- driver
 
 
+#: Diameters left out of the default axial range at each end wall.
+END_MARGIN_D = 2.0
+
+
+def first_frame_scale(frame: Frame, axis: str, end_margin_d: float = END_MARGIN_D) -> tuple[float, tuple[float, float]]:
+    """(diameter d [m], axial range [m]) that :func:`repose_angle` takes from its first frame
+    with particles when neither is given: twice the median radius, and the particles' axial
+    extent less ``end_margin_d`` d at each end. For analysing frames one at a time alike."""
+    r = frame.radii(None)
+    if r is None:
+        raise AnalysisError(f"{frame.source}: timestep {frame.timestep}: no 'radius' column; give the particle diameter")
+    d = float(2 * np.median(r))
+    return d, _axial_range(frame.column(axis), d / 2, end_margin_d)
+
+
 def _axial_range(axial: np.ndarray, r_med: float, end_margin_d: float) -> tuple[float, float]:
     """Particles' axial extent (centres +- r) less ``end_margin_d`` diameters at each end [m].
 
@@ -346,7 +361,7 @@ def repose_angle(frames: Iterable[Frame], axis: str, center: Sequence[float], ra
                  axial_range: tuple[float, float] | None = None, gravity_dir: Sequence[float] | None = None,
                  definition: str = "half_packing", central_fraction: float = 0.6, bin_width_d: float = 3.0,
                  half_level: float = 0.5, percentile: float = 99.0, min_neighbours: int = 3,
-                 neighbour_cutoff_d: float = 1.2, smooth_d: float = 1.0, end_margin_d: float = 2.0, diameter: float | None = None,
+                 neighbour_cutoff_d: float = 1.2, smooth_d: float = 1.0, end_margin_d: float = END_MARGIN_D, diameter: float | None = None,
                  omega: float | None = None, froude: float | None = None, layer_method: str = "lab_zero",
                  layer_fraction: float = 0.1, layer_bin_d: float = 3.0, airborne_d: float = 2.0,
                  s_shape_threshold: float = 0.006, cataract_airborne: float = 0.05) -> ReposeResult:

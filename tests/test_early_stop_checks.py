@@ -141,6 +141,13 @@ def test_drum_stop_is_the_same_however_the_frames_were_polled(tmp_path: Path) ->
         stops.append(stop.stopped)
     assert stops[0] is not None and 4 + CONFIRM - 1 <= stops[0]["frames_used"] < 24
     assert all(s is not None and s["frames_used"] == stops[0]["frames_used"] for s in stops)
+    # the watcher's frame-by-frame angles are the ones the run's analysis takes over those frames
+    from granflow.repose import repose_from_dumps
+
+    files = sorted((run_dir / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+    with pytest.warns(UserWarning, match="end-wall margins"):  # the synthetic drum is short
+        whole = repose_from_dumps(files[:len(stop._angles)], "y", (0.0, 0.0), scene.geometry.radius)
+    assert whole.per_frame_deg == pytest.approx([a for a in stop._angles if a is not None], rel=1e-12)
 
 
 def test_cli_until_repeats_the_analysis_of_a_stopped_run(tmp_path: Path, capsys) -> None:
