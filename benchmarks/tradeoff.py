@@ -61,14 +61,14 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
         "tumbler": {"E": [5.0e7, 5.0e6], "dt": [0.10, 0.40], "engine": ["liggghts"],
                     "np": [1], "interval": [0.1]},
     },
-    # About 4.5 h on 2 cores: the reference is 100x the default scene (E = 500 MPa, 140x softer
-    # than glass) at 10 % of the Rayleigh time; stiffness convergence up to 1000x (5 GPa, one
-    # fill, about 1.5 h per scene), the timestep down to 5 % at the default modulus, and fast
+    # About 10 h on 2 cores: the reference is 100x the default scene (E = 500 MPa, 140x softer
+    # than glass) at 10 % of the Rayleigh time; stiffness convergence up to real glass (5 GPa:
+    # one fill, about 1.5 h per scene; 70 GPa: one fill, about 5.6 h per scene), the timestep down to 5 % at the default modulus, and fast
     # candidates that combine a stiffer grain with a long step (up to 80 %). The reference and
     # the cheapest candidates are replicated over fills ("replicate": (E, dt) -> number of
     # seeds) so that fill-to-fill scatter is in their error bars.
     "stiff": {
-        kind: {"reference": (5.0e8, 0.10), "E": [5.0e9, 5.0e8, 5.0e7, 5.0e6],
+        kind: {"reference": (5.0e8, 0.10), "E": [E_GLASS, 5.0e9, 5.0e8, 5.0e7, 5.0e6],
                "dt": [0.05, 0.10, 0.20, 0.40], "engine": [], "np": [], "interval": [],
                "extra": [(5.0e7, 0.80), (5.0e7, 0.60), (5.0e7, 0.40), (5.0e7, 0.20)],
                "replicate": {(5.0e8, 0.10): 3, (5.0e7, 0.80): 4, (5.0e7, 0.60): 4, (5.0e7, 0.40): 4,
