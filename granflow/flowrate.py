@@ -170,8 +170,12 @@ def steady_window(t: Sequence[float], y: Sequence[float], *, smooth_fraction: fl
     contiguous run of samples around the span's centre whose local slope is within
     ``tol`` of the reference, where tol = min(max(tolerance, 3 x robust sd (1.4826 MAD) of
     the central local slopes about a quadratic trend / reference), max_tolerance), so
-    noise alone does not cut the window but a drifting rate does; (5) it must cover at
-    least ``min_fraction`` of the span, else AnalysisError.
+    noise alone does not cut the window but a drifting rate does; the run is carried
+    across an excursion that is one passing fluctuation (:func:`_bridged_run`: shorter
+    than the smoothing window, within 2 tol of the reference, and followed by at least
+    half a smoothing window back inside tol), which a start-up ramp or an emptying silo,
+    never coming back, is not; (5) it must cover at least ``min_fraction`` of the span,
+    else AnalysisError.
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -207,18 +211,46 @@ def steady_window(t: Sequence[float], y: Sequence[float], *, smooth_fraction: fl
         if cands.size == 0:
             raise AnalysisError("no steady discharge window: the local rate never settles near its median")
         c = int(cands[np.argmin(np.abs(cands - c))])
-    a = c
-    while a - 1 >= 0 and good[a - 1]:
-        a -= 1
-    b = c
-    while b + 1 < ts.size and good[b + 1]:
-        b += 1
+    a, b = _bridged_run(ts, np.abs(slopes - ref) / ref, good, c, gap=2.0 * half, min_run=half, cap=2.0 * tol)
     if ts[b] - ts[a] < min_fraction * span:
         raise AnalysisError(
             f"no steady discharge window: the steady part ({ts[b] - ts[a]:.3g} s) is under "
             f"{min_fraction:.0%} of the discharge ({span:.3g} s)"
         )
     return float(ts[a]), float(ts[b])
+
+
+def _bridged_run(t: np.ndarray, dev: np.ndarray, good: np.ndarray, c: int, *, gap: float,
+                 min_run: float, cap: float) -> tuple[int, int]:
+    """Pure: (first, last) index of the run of ``good`` samples around index ``c``, carried
+    across each stretch of bad samples that lasts at most ``gap`` [s] from the last good
+    sample to the next, whose relative deviations ``dev`` stay within ``cap``, and after
+    which at least ``min_run`` [s] of good samples follow. A stretch where ``dev`` is NaN
+    (no local slope: the ends of the record) is never crossed."""
+    n = t.size
+
+    def run_end(i: int, step: int) -> int:
+        while 0 <= i + step < n and good[i + step]:
+            i += step
+        return i
+
+    ends = []
+    for step in (-1, 1):
+        e = run_end(c, step)
+        while True:
+            j = e + step
+            while 0 <= j < n and not good[j] and np.isfinite(dev[j]):
+                j += step
+            if not 0 <= j < n or not good[j] or abs(t[j] - t[e]) > gap:
+                break
+            if np.max(dev[min(e, j) + 1:max(e, j)]) > cap:
+                break
+            k = run_end(j, step)
+            if abs(t[k] - t[j]) < min_run:
+                break
+            e = k
+        ends.append(e)
+    return ends[0], ends[1]
 
 
 def batch_rate(t: Sequence[float], y: Sequence[float], window: tuple[float, float],

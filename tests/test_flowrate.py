@@ -263,3 +263,32 @@ def test_auto_bulk_density_picks_the_inner_bed():
     shallow = lattice_bed(R, 0.006, d, a, rho)
     with pytest.raises(AnalysisError, match="too shallow"):
         auto_bulk_density(shallow)
+
+
+def _with_dip(depth: float, t0: float, length: float, seed: int = 4):
+    """The known-rate series with the rate cut by ``depth`` for ``length`` s from ``t0``."""
+    t, m = series(seed, noise=0.02)
+    inc = np.diff(m, prepend=0.0)
+    inc[(t >= t0) & (t < t0 + length)] *= 1.0 - depth
+    return t, np.cumsum(inc)
+
+
+def test_a_passing_fluctuation_does_not_cut_the_steady_window():
+    # a 0.1 s dip of 20 % (shorter than the 0.22 s smoothing window) at 0.9 s: one passing
+    # fluctuation, so the window still reaches back to the end of the start-up ramp
+    t, m = _with_dip(0.20, 0.9, 0.10)
+    t0, t1 = steady_window(t, m)
+    assert t0 < 0.75 and t1 > 1.9
+    rate, _, _ = batch_rate(t, m, (t0, t1))
+    assert rate == pytest.approx(RATE, rel=0.03)
+
+
+def test_a_lasting_change_still_cuts_the_steady_window():
+    # the same dip held for 0.5 s is a change of rate, not a fluctuation: the window stops at it
+    t, m = _with_dip(0.20, 0.9, 0.50)
+    t0, t1 = steady_window(t, m)
+    assert t1 - t0 < 1.0 and (t0 > 1.3 or t1 < 0.95)
+    # and so is a 60 % dip, however short
+    t, m = _with_dip(0.60, 0.9, 0.10)
+    t0, t1 = steady_window(t, m)
+    assert t0 > 0.9 or t1 < 0.95
