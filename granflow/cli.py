@@ -162,13 +162,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _sigterm(signum, frame) -> None:
-    # Slurm and the sweep pool stop us with SIGTERM: unwind like Ctrl-C so the engine's
-    # process group is stopped and the run is marked failed, not left orphaned.
+    # Slurm and the sweep pool stop us with SIGTERM, a closed terminal with SIGHUP: unwind
+    # like Ctrl-C so the engine's process group is stopped and the run is marked failed,
+    # not left orphaned.
     raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _sigterm)
+    if signal.getsignal(signal.SIGHUP) is signal.SIG_DFL:  # nohup'ed: keep ignoring it
+        signal.signal(signal.SIGHUP, _sigterm)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

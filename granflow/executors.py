@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from . import processes
 from .errors import EngineNotFound, GranflowError
 
 if TYPE_CHECKING:
@@ -151,9 +152,8 @@ def run_local(sweep: "Sweep", todo: Sequence["Point"], *, jobs: int, np: int = 1
                     sweep.status_file(p, "started").write_text(f"{time.time():.3f} local pid {os.getpid()}\n")
                     log = open(sweep.dir / "logs" / f"local_{p.tag}.out", "wb")
                     try:
-                        proc = subprocess.Popen(command(sweep.point_file(p), sweep.out_root, np),
-                                                stdin=subprocess.DEVNULL, stdout=log,
-                                                stderr=subprocess.STDOUT, start_new_session=True)
+                        proc = processes.start(command(sweep.point_file(p), sweep.out_root, np),
+                                               stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
                     except OSError as err:
                         sweep.clear_status(p)
                         raise EngineNotFound(f"cannot start a run for point {p.tag}: {err}") from None

@@ -11,11 +11,13 @@ import hashlib
 import json
 import os
 import shutil
+import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
 from .errors import RunDirError
+from .processes import engines_in, passed_to_children
 
 MANIFEST = "manifest.json"
 RESULTS = "results.json"
@@ -125,27 +127,55 @@ def verify(run_dir: Path) -> list[str]:
     return problems
 
 
+def _alive(pid: str) -> bool:
+    try:
+        os.kill(int(pid), 0)
+    except (ValueError, ProcessLookupError):
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 @contextmanager
-def locked(run_dir: Path) -> Iterator[None]:
+def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
     """Exclusive lock on a run directory; released (also by the kernel) when the holder exits.
 
-    flock locks die with their process, so a lock left by a killed run is never stale.
+    flock locks die with their process, so a lock left by a killed run is never stale. The
+    engines granflow starts hold it too (:mod:`granflow.processes`): a lock whose granflow
+    is gone is an engine still being torn down, waited for up to ``orphan_wait_s`` [s], as
+    are engine processes still working in ``run_dir`` (MPI ranks outliving their launcher).
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     fd = os.open(run_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
+        deadline = time.monotonic() + orphan_wait_s
+        while True:
             try:
-                holder = (run_dir / LOCK).read_text().strip() or "?"
-            except OSError:
-                holder = "?"
-            raise RunDirError(f"{run_dir}: another granflow process (pid {holder}) is running this scene; "
-                              "wait for it or stop it") from None
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                try:
+                    holder = (run_dir / LOCK).read_text().strip() or "?"
+                except OSError:
+                    holder = "?"
+                if _alive(holder):
+                    raise RunDirError(f"{run_dir}: another granflow process (pid {holder}) is running this "
+                                      "scene; wait for it or stop it") from None
+                if time.monotonic() > deadline:
+                    raise RunDirError(f"{run_dir}: granflow (pid {holder}) is gone but an engine it started still "
+                                      "holds the run directory; stop it (fuser -k " f"{run_dir / LOCK}) and run "
+                                      "again") from None
+                time.sleep(0.2)
+        while stragglers := engines_in(run_dir):  # ranks that outlive a killed launcher
+            if time.monotonic() > deadline:
+                raise RunDirError(f"{run_dir}: engine processes {', '.join(map(str, stragglers))} of an earlier "
+                                  "run are still running in it; stop them and run again")
+            time.sleep(0.2)
         os.ftruncate(fd, 0)
         os.write(fd, str(os.getpid()).encode())
-        yield
+        with passed_to_children(fd):
+            yield
     finally:
         os.close(fd)
 

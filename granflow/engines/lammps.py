@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from granflow import processes
 from granflow.engines import EngineRun
 from granflow.engines.logwatch import LogFollower, LogState
 from granflow.errors import BlowUpError, EngineError, EngineNotFound, GranflowError
@@ -676,8 +677,7 @@ def _run_mpi(deck: Path, workdir: Path, log_path: Path, *, np_: int, progress: b
     last_seen = -1
     failure: BaseException | None = None
     with open(workdir / "stdout.txt", "wb") as out:
-        proc = subprocess.Popen(command, cwd=workdir, env=_child_env(), stdout=out, stderr=subprocess.STDOUT,
-                                start_new_session=True)
+        proc = processes.start(command, cwd=workdir, env=_child_env(), stdout=out, stderr=subprocess.STDOUT)
         try:
             while True:
                 finished = proc.poll() is not None

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from .. import processes
 from ..errors import BlowUpError, EngineError, EngineNotFound
 from . import EngineRun
 from .logwatch import LogFollower, LogState, nonfinite
@@ -74,8 +75,7 @@ def run_deck(deck: Path, workdir: Path, *, np: int = 1, log_name: str = "log.lig
     bar = _bar(total_steps, progress)
     t0 = time.monotonic()
     with open(workdir / "stdout.txt", "wb") as out:
-        proc = subprocess.Popen(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                                env=mpi_env(), start_new_session=True)
+        proc = processes.start(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT, env=mpi_env())
         try:
             while True:
                 try:

@@ -1,0 +1,91 @@
+"""Child processes granflow starts (engines, sweep points): their own session, and gone with granflow.
+
+An engine runs in its own session so that Ctrl-C reaches granflow alone, which then
+stops the engine's whole process group and marks the run. That same separation would
+let an engine outlive a granflow that is killed outright (SIGKILL, the OOM killer): an
+orphan still writing into the run directory while a re-run resumes it. So each child
+also asks the kernel (Linux ``PR_SET_PDEATHSIG``) for SIGKILL when granflow dies, and
+inherits the run directory's lock, which then stays held until the last process that
+has it open. OpenMPI's ranks do not inherit it and outlive their ``mpirun`` by a second
+or so; :func:`engines_in` finds such stragglers by their working directory (Linux).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import signal
+import subprocess
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+#: Programs granflow runs in a run directory (an engine, its MPI launcher and helpers).
+ENGINE_PROGRAMS = ("liggghts", "lmp", "mpirun", "mpiexec", "orterun", "orted", "prted", "hydra", "stdbuf")
+
+PR_SET_PDEATHSIG = 1
+_held: list[int] = []  # run-directory lock descriptors held by this process, passed to children
+
+
+def _libc() -> Any:
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    except OSError:  # pragma: no cover - no C library to call
+        return None
+
+
+_LIBC = _libc() if sys.platform.startswith("linux") else None
+
+
+def _die_with(parent: int) -> Callable[[], None] | None:
+    """preexec_fn for a child of ``parent`` (pid): SIGKILL when that process dies (Linux)."""
+    if _LIBC is None:
+        return None
+
+    def preexec() -> None:
+        _LIBC.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        if os.getppid() != parent:  # granflow died before the request took effect
+            os._exit(1)
+
+    return preexec
+
+
+@contextmanager
+def passed_to_children(fd: int) -> Iterator[None]:
+    """While active, ``fd`` (a lock) is inherited by every child started with :func:`start`."""
+    _held.append(fd)
+    try:
+        yield
+    finally:
+        _held.remove(fd)
+
+
+def start(cmd: list[str], **kw: Any) -> subprocess.Popen[bytes]:
+    """``subprocess.Popen`` in a new session, killed by the kernel when granflow dies, and
+    holding the run-directory locks this process holds."""
+    fds = tuple(kw.pop("pass_fds", ())) + tuple(_held)
+    return subprocess.Popen(cmd, start_new_session=True, preexec_fn=_die_with(os.getpid()), pass_fds=fds, **kw)
+
+
+def engines_in(run_dir: Path) -> list[int]:
+    """Pids of engine processes (:data:`ENGINE_PROGRAMS`) whose working directory is
+    ``run_dir``; [] where /proc is not there to ask."""
+    target = os.path.realpath(run_dir)
+    found = []
+    try:
+        pids = [p for p in os.listdir("/proc") if p.isdigit()]
+    except OSError:
+        return []
+    for pid in pids:
+        try:
+            if os.readlink(f"/proc/{pid}/cwd") != target:
+                continue
+            with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                argv0 = fh.read().split(b"\0", 1)[0].decode(errors="replace")
+        except OSError:
+            continue
+        if int(pid) != os.getpid() and os.path.basename(argv0).startswith(ENGINE_PROGRAMS):
+            found.append(int(pid))
+    return found
