@@ -275,22 +275,26 @@ def scene_data(p: Point, seed: int | None) -> dict[str, Any]:
     return d
 
 
-def measure(p: Point, seed: int | None, out: Path) -> dict[str, Any]:
+def measure(p: Point, seed: int | None, out: Path, report_only: bool = False) -> dict[str, Any]:
     """Run (or reuse) one grid point; its answer, timings and throughput."""
     seed = p.seed if p.seed is not None else seed
     row: dict[str, Any] = {"kind": p.kind, "label": p.label(), "E_Pa": p.E, "dt_fraction": p.dt,
                            "engine": p.engine, "np": p.np, "interval_s": p.interval or "",
                            "tags": " ".join(p.tags), "seed": seed if seed is not None else ""}
-    return row | run_data(p.kind, scene_data(p, seed), p.np, out, p.label(), window=p.kind == "hopper")
+    return row | run_data(p.kind, scene_data(p, seed), p.np, out, p.label(), window=p.kind == "hopper",
+                          report_only=report_only)
 
 
-def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *, window: bool) -> dict[str, Any]:
-    """Run (or reuse) one scene mapping; a failed run gives a row without an answer."""
+def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *, window: bool,
+             report_only: bool = False) -> dict[str, Any]:
+    """Run (or reuse) one scene mapping; a failed run gives a row without an answer. With
+    ``report_only`` a run that is not complete is not started: its row says so."""
     import warnings
 
+    from granflow import rundir
     from granflow.errors import GranflowError
     from granflow.flowrate import flowrate_from_massflow
-    from granflow.pipeline import run_scene
+    from granflow.pipeline import run_dir_for, run_scene
     from granflow.scene import scene_from_dict
 
     unit = "g/s" if kind == "hopper" else "deg"
@@ -298,6 +302,8 @@ def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *,
         warnings.simplefilter("ignore")  # timestep warnings above 20 %: the point of the benchmark
         scene = scene_from_dict(data, source=label)
         try:
+            if report_only and not rundir.is_complete(run_dir_for(scene, out / f"np{np}")):
+                raise GranflowError(NOT_FINISHED)
             r = run_scene(scene, out / f"np{np}", np=np, progress=False)
         except GranflowError as e:
             return {"value": None, "stderr": None, "unit": unit, "failed": str(e).splitlines()[0][:200],
@@ -322,11 +328,13 @@ def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *,
     return row
 
 
+#: The reason in the row of a point that --report-only found unfinished.
+NOT_FINISHED = "not finished yet (--report-only starts nothing)"
 #: Early-stopping targets compared with a full-length run: the shipped one first.
 EARLY_TARGETS = {"hopper": [0.02, 0.03], "tumbler": [0.5]}
 
 
-def early_stop_runs(kind: str, out: Path) -> list[dict[str, Any]]:
+def early_stop_runs(kind: str, out: Path, report_only: bool = False) -> list[dict[str, Any]]:
     """The default scene stopped early at each of EARLY_TARGETS[kind] (hopper: the rate's
     relative stderr, as shipped 2 %; drum: the angle's stderr in deg), then run to its full length."""
     from granflow.scene import load_yaml
@@ -341,7 +349,7 @@ def early_stop_runs(kind: str, out: Path) -> list[dict[str, Any]]:
             d["run"].setdefault("rotate", {})["target_stderr_deg"] = target
             mode = "full length" if target is None else f"early stop at {target:g} deg"
         rows.append({"kind": kind, "label": f"default {kind}, {mode}", "target": target} |
-                    run_data(kind, d, 1, out, f"{kind} {mode}", window=False))
+                    run_data(kind, d, 1, out, f"{kind} {mode}", window=False, report_only=report_only))
     return rows
 
 
@@ -459,6 +467,9 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
     lines = ["# Run time against error\n",
              f"`python benchmarks/tradeoff.py --grid {args.grid}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
              f"{platform.machine()} with {args.jobs} run(s) side by side; {version}.\n",
+             *(["Regenerated with `--report-only`: finished points read back from their run directories, "
+                "nothing run; the rendering part of granflow's own time is timed again now, on a machine that may "
+                "be busy (here with the unfinished points' runs).\n"] if getattr(args, "report_only", False) else []),
              "Cost = engine wall time x ranks (core-seconds) of one run. The reference is the grid's reference point "
              "(its stiffest modulus, at its smallest timestep unless stated). Errors are against that reference, "
              "+/- 1 sigma.\n"]
@@ -481,10 +492,11 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
                   f"| point | varied | fills | {kind} answer [{unit}] | error | cost [core-s] | speed-up | particle-steps/s | granflow s | Pareto |",
                   "|---|---|---:|---|---|---:|---:|---:|---:|---|"]
         for r in rows:
-            e = err_text(r, kind) if math.isfinite(r["abs_err"]) else "no answer"
+            e = (err_text(r, kind) if math.isfinite(r["abs_err"])
+                 else "not finished yet" if r.get("failed") == NOT_FINISHED else "no answer")
             lines.append(f"| {r['label']} | {r['tags']} | {r.get('fills', 1)} | {fmt(r['value'], '.2f')} +/- {fmt(r['stderr'], '.2f')} | {e} | "
                          f"{r['cost_s']:.0f} | {ref['cost_s'] / r['cost_s']:.1f} | {r['psteps_per_s']:.3g} | "
-                         f"{fmt(r['granflow_s'], '.1f')} | {'yes' if front.get(id(r)) else ''} |")
+                         f"{fmt(r.get('granflow_s'), '.1f')} | {'yes' if front.get(id(r)) else ''} |")
         fast = choose_fast(rows, GOAL[kind], GOAL_SPEEDUP)
         bound = f"{GOAL[kind]:.0%}" if kind == "hopper" else f"{GOAL[kind]:g} deg"
         if fast is None:
@@ -553,8 +565,58 @@ def replay_early_stops(out: Path) -> list[dict[str, Any]]:
     return rows
 
 
+def replay_drum_early_stops(out: Path) -> list[dict[str, Any]]:
+    """The drum's early stop replayed on the per-frame angles of every full-length default-drum
+    run under ``out`` (results.json's per_frame_deg): for each target of EARLY_TARGETS, how many
+    runs it stops, after what share of their frames, and how far the stopped angle sits from the
+    same run's whole-run angle in units of its own error."""
+    import json
+    import statistics
+    import warnings
+
+    from granflow.earlystop import first_drum_stop
+    from granflow.repose import correlated_mean
+    from granflow.scene import load_yaml, scene_from_dict
+
+    runs, seen = [], set()
+    for man in sorted(Path(out).rglob("manifest.json")):
+        try:
+            m = json.loads(man.read_text())
+            res = json.loads((man.parent / "results.json").read_text())
+        except (OSError, ValueError):
+            continue
+        if m.get("name") != "tumbler-default" or m.get("early_stop"):
+            continue
+        key = tuple(res.get("per_frame_deg") or ())
+        if key and key not in seen:  # scenes that differ only in the target ran the same frames
+            seen.add(key)
+            runs.append(res)
+    rows = []
+    for target in EARLY_TARGETS["tumbler"]:
+        d = load_yaml(ROOT / "inputs" / "tumbler.yaml")
+        d["run"].setdefault("rotate", {})["target_stderr_deg"] = target
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rot = scene_from_dict(d).run.rotate
+        shares, z = [], []
+        for res in runs:
+            angles = res["per_frame_deg"]
+            st = first_drum_stop(angles, rot)
+            if st is None:
+                continue
+            mean, se = correlated_mean(angles[:st["frames_used"]])
+            shares.append(st["frames_used"] / len(angles))
+            z.append((mean - res["angle_deg"]) / se)
+        rows.append({"target": target, "runs": len(runs), "stopped": len(shares),
+                     "median_share": statistics.median(shares) if shares else float("nan"),
+                     "z_mean": statistics.fmean(z) if z else float("nan"),
+                     "z_sd": statistics.stdev(z) if len(z) > 1 else float("nan")})
+    return rows
+
+
 def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dict[str, Any]]],
-                   sizes: list[dict[str, Any]], startup_s: float, replay: list[dict[str, Any]] | None = None) -> str:
+                   sizes: list[dict[str, Any]], startup_s: float, replay: list[dict[str, Any]] | None = None,
+                   drum_replay: list[dict[str, Any]] | None = None) -> str:
     lines = ["\n## Early stopping against a full-length run\n",
              "The default scenes stopped early (hopper: once the rate's relative standard error is below the "
              "target on three checks 0.05 s of discharge apart, as shipped 2 %; drum: the angle's standard error, "
@@ -584,6 +646,15 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
                   "|---|---:|---:|---:|---:|"]
         lines += [f"| {r['target']:.0%} | {r['stopped']} of {r['runs']} | {r['median_stop_s']:.2f} | "
                   f"{r['z_mean']:+.2f} | {r['z_sd']:.2f} |" for r in replay]
+    if drum_replay:
+        lines += ["\nThe drum's rule replayed on the per-frame angles of every full-length default-drum run of the "
+                  f"benchmark ({drum_replay[0]['runs']} runs): how often it stops a run, after what share of its "
+                  "frames, and how far the stopped angle sits from the same run's whole-run angle, in units of its "
+                  "own error.\n",
+                  "| target | runs stopped | median share of the frames | (early - full) / sigma: mean | sd |",
+                  "|---|---:|---:|---:|---:|"]
+        lines += [f"| {r['target']:g} deg | {r['stopped']} of {r['runs']} | {r['median_share']:.0%} | "
+                  f"{r['z_mean']:+.2f} | {r['z_sd']:.2f} |" for r in drum_replay]
     lines += ["\n## granflow's own overhead\n",
               "Seconds granflow spends around the engine's loop, per run: rendering (deck, plan, meshes from the "
               "cache), following the log with the stability and early-stop checks, the analysis and the manifest; "
@@ -628,9 +699,9 @@ def estimate_s(kind: str, data: dict[str, Any]) -> float:
     return plan.n_particles * t / plan.dt / 2e6 * (1.6 if sc.engine == "lammps" else 1.0)
 
 
-def _job(job: tuple[str, Any, Any]) -> Any:
+def _job(job: tuple[str, Any, Any], report_only: bool = False) -> Any:
     what, a, b = job
-    return measure(a, b[0], b[1]) if what == "point" else early_stop_runs(a, b)
+    return measure(a, b[0], b[1], report_only) if what == "point" else early_stop_runs(a, b, report_only)
 
 
 def jobs_for(kinds: list[str], grid: str, seed: int | None, out: Path) -> tuple[list[tuple], list[tuple]]:
@@ -666,6 +737,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=None, help="run.seed for every point (default: the scene's)")
     ap.add_argument("--sizes-from", nargs="*", default=[],
                     help="more run-directory roots to harvest for cost against size (runs/ is always read)")
+    ap.add_argument("--report-only", action="store_true",
+                    help="start nothing: report the finished points, list the others as not finished")
     ap.add_argument("--job", type=int, default=None, metavar="N",
                     help="run only job N of the list (for an external scheduler) and exit")
     args = ap.parse_args(argv)
@@ -682,13 +755,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(single) + len(multi)} jobs, roughly {est / 60 / args.jobs:.0f} min on {args.jobs} cores "
           "(finished points are reused)", flush=True)
     done: dict[Any, Any] = {}
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        for job, res in zip(single, pool.map(_job, single)):
-            done[job[1]] = res
-            print(f"  done: {job[1].label() if job[0] == 'point' else job[1] + ' early stop'}", flush=True)
-    for job in multi:  # multi-rank runs alone, so that they have the cores to themselves
-        done[job[1]] = _job(job)
-        print(f"  done: {job[1].label()}", flush=True)
+    if args.report_only:
+        done = {job[1]: _job(job, report_only=True) for job in single + multi}
+    else:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            for job, res in zip(single, pool.map(_job, single)):
+                done[job[1]] = res
+                print(f"  done: {job[1].label() if job[0] == 'point' else job[1] + ' early stop'}", flush=True)
+        for job in multi:  # multi-rank runs alone, so that they have the cores to themselves
+            done[job[1]] = _job(job)
+            print(f"  done: {job[1].label()}", flush=True)
     rows_by_kind: dict[str, list[dict[str, Any]]] = {}
     scatter: dict[str, float] = {}
     for kind in args.kinds:
@@ -718,8 +794,9 @@ def main(argv: list[str] | None = None) -> int:
     subprocess.run([sys.executable, "-m", "granflow", "--version"], capture_output=True, check=False)
     startup_s = time.monotonic() - t0
     replay = replay_early_stops(args.out) if "hopper" in args.kinds else []
+    drum_replay = replay_drum_early_stops(args.out) if "tumbler" in args.kinds else []
     text = (report(rows_by_kind, args, version, scatter)
-            + extra_sections(early, rows_by_kind, sizes, startup_s, replay))
+            + extra_sections(early, rows_by_kind, sizes, startup_s, replay, drum_replay))
     (RESULTS / f"{stem}.md").write_text(text)
     plot(rows_by_kind, RESULTS / f"{stem}.png")
     print(text)

@@ -28,7 +28,7 @@ import numpy as np
 from .errors import GranflowError
 from .plan import Plan
 from .rundir import atomic_write_text
-from .scene import DischargePhase, Hopper, Scene
+from .scene import DischargePhase, Hopper, RotatePhase, Scene
 
 CONTROL = "control.in"
 #: Consecutive checks that must meet the target before a run is stopped.
@@ -75,6 +75,12 @@ def first_hopper_stop(t: np.ndarray, mass: np.ndarray, count: np.ndarray,
     return _Checks().hopper(t, mass, count, run)
 
 
+def first_drum_stop(angles: list[float | None], rot: RotatePhase) -> dict[str, Any] | None:
+    """Pure: the early stop a drum run's per-frame angles [deg] (None: a frame without a free
+    surface), in frame order, call for (None: they never do); the watcher's decision in one call."""
+    return _Checks().drum(angles, rot)
+
+
 class _Checks:
     """The checks made so far: the next checkpoint and how many in a row met the target."""
 
@@ -96,6 +102,19 @@ class _Checks:
             if self.record(ok):
                 return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
                         "until_s": float(until)}
+        return None
+
+    def drum(self, angles: list[float | None], rot: RotatePhase) -> dict[str, Any] | None:
+        """Make every drum check the frames reach that is not made yet (one per frame from
+        ``min_frames``, each on the frames up to it); the stop, if one calls for it."""
+        from .repose import correlated_mean
+
+        while (n := rot.min_frames + self.k) <= len(angles):
+            seen = [a for a in angles[:n] if a is not None]
+            se = correlated_mean(seen)[1] if len(seen) >= 3 else None
+            if self.record(se is not None and se < float(rot.target_stderr_deg or 0.0)):
+                return {"reason": f"angle stderr {se:.3g} deg < {rot.target_stderr_deg} on {CONFIRM} checks",
+                        "frames_used": n}
         return None
 
 
@@ -157,20 +176,11 @@ class EarlyStop:
         return self._checks.hopper(tab.time, tab.mass, tab.count, self.scene.run.discharge)
 
     def _tumbler(self, final: bool) -> dict | None:
-        from .repose import correlated_mean
-
-        rot = self.scene.run.rotate
         files = sorted((self.run_dir / "dump").glob("frame.*.dump"), key=lambda p: int(p.name.split(".")[1]))
         if not final:
             files = files[:-1]  # the newest may still be being written
         self._add_angles(files)
-        while (n := rot.min_frames + self._checks.k) <= len(self._angles):
-            angles = [a for a in self._angles[:n] if a is not None]
-            se = correlated_mean(angles)[1] if len(angles) >= 3 else None
-            if self._checks.record(se is not None and se < rot.target_stderr_deg):
-                return {"reason": f"angle stderr {se:.3g} deg < {rot.target_stderr_deg} on {CONFIRM} checks",
-                        "frames_used": n}
-        return None
+        return self._checks.drum(self._angles, self.scene.run.rotate)
 
     def _add_angles(self, files: list[Path]) -> None:
         """Per-frame angles of the frames not yet seen, with the diameter and axial range of

@@ -172,3 +172,39 @@ def test_early_stops_replayed_on_recorded_tables(tmp_path: Path) -> None:
     assert all(r["runs"] == 2 for r in rows)  # the duplicate table counted once
     loose = rows[-1]
     assert loose["stopped"] == 2 and 0.3 <= loose["median_stop_s"] < 1.1
+
+
+def test_drum_early_stops_replayed_on_recorded_angles(tmp_path: Path) -> None:
+    import json
+
+    import numpy as np
+
+    from granflow.earlystop import first_drum_stop
+    from granflow.repose import correlated_mean
+
+    rng = np.random.default_rng(3)
+    series = [list(30.0 + 0.5 * rng.standard_normal(40)), list(30.0 + 5.0 * rng.standard_normal(40))]
+    for i, angles in enumerate(series + series[:1]):  # the third is the first again
+        d = tmp_path / f"tumbler-{i}"
+        d.mkdir()
+        mean, se = correlated_mean(angles)
+        (d / "results.json").write_text(json.dumps({"per_frame_deg": angles, "angle_deg": mean}))
+        (d / "manifest.json").write_text(json.dumps({"name": "tumbler-default", "early_stop": None}))
+    rows = t.replay_drum_early_stops(tmp_path)
+    assert [r["target"] for r in rows] == t.EARLY_TARGETS["tumbler"]
+    r = rows[0]
+    assert r["runs"] == 2 and r["stopped"] == 1  # the quiet series stops, the noisy one (5 deg) never does
+    from granflow.scene import load_yaml, scene_from_dict
+    d = load_yaml(t.ROOT / "inputs" / "tumbler.yaml")
+    d["run"].setdefault("rotate", {})["target_stderr_deg"] = r["target"]
+    st = first_drum_stop(series[0], scene_from_dict(d).run.rotate)
+    assert r["median_share"] == pytest.approx(st["frames_used"] / 40)
+    mean, se = correlated_mean(series[0][:st["frames_used"]])
+    assert r["z_mean"] == pytest.approx((mean - correlated_mean(series[0])[0]) / se)
+
+
+def test_report_only_starts_nothing(tmp_path: Path) -> None:
+    p = t.Point("hopper", 5.0e6, 0.4)
+    row = t.measure(p, None, tmp_path, report_only=True)
+    assert row["failed"] == t.NOT_FINISHED and row["value"] is None
+    assert not any(tmp_path.rglob("*.liggghts"))  # no deck rendered, no engine started

@@ -12,7 +12,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from dumpgen import DrumScene, SynthFrame, discharge_series, frame_text  # noqa: E402
 
-from granflow.earlystop import CHECK_ROWS, CONFIRM, EarlyStop, first_hopper_stop, hopper_checkpoint  # noqa: E402
+from granflow.earlystop import (CHECK_ROWS, CONFIRM, EarlyStop, first_drum_stop, first_hopper_stop,  # noqa: E402
+                                hopper_checkpoint)
 from granflow.errors import AnalysisError  # noqa: E402
 from granflow.flowrate import flowrate_from_massflow, onset_window, running_rate  # noqa: E402
 from granflow.plan import make_plan  # noqa: E402
@@ -148,6 +149,9 @@ def test_drum_stop_is_the_same_however_the_frames_were_polled(tmp_path: Path) ->
     with pytest.warns(UserWarning, match="end-wall margins"):  # the synthetic drum is short
         whole = repose_from_dumps(files[:len(stop._angles)], "y", (0.0, 0.0), scene.geometry.radius)
     assert whole.per_frame_deg == pytest.approx([a for a in stop._angles if a is not None], rel=1e-12)
+    # and the whole list of angles, replayed at once, calls for the same stop (the benchmark's replay)
+    assert first_drum_stop(stop._angles, scene.run.rotate) == stops[0]
+    assert first_drum_stop(stop._angles[:stops[0]["frames_used"] - 1], scene.run.rotate) is None
 
 
 def test_cli_until_repeats_the_analysis_of_a_stopped_run(tmp_path: Path, capsys) -> None:
