@@ -143,7 +143,8 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
 
     flock locks die with their process, so a lock left by a killed run is never stale. The
     engines granflow starts hold it too (:mod:`granflow.processes`): a lock whose granflow
-    is gone is an engine still being torn down, waited for up to ``orphan_wait_s`` [s], as
+    is gone, or is this process, is an engine (or a helper it spawned, such as OpenMPI's
+    singleton ``orted``) still ending, waited for up to ``orphan_wait_s`` [s], as
     are engine processes still working in ``run_dir`` (MPI ranks outliving their launcher).
     """
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -159,13 +160,14 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
                     holder = (run_dir / LOCK).read_text().strip() or "?"
                 except OSError:
                     holder = "?"
-                if _alive(holder):
+                ours = holder == str(os.getpid())  # an earlier run of this process: its engine is ending
+                if _alive(holder) and not ours:
                     raise RunDirError(f"{run_dir}: another granflow process (pid {holder}) is running this "
                                       "scene; wait for it or stop it") from None
                 if time.monotonic() > deadline:
-                    raise RunDirError(f"{run_dir}: granflow (pid {holder}) is gone but an engine it started still "
-                                      "holds the run directory; stop it (fuser -k " f"{run_dir / LOCK}) and run "
-                                      "again") from None
+                    who = "this process" if ours else "no longer running"
+                    raise RunDirError(f"{run_dir}: an engine started by granflow (pid {holder}, {who}) still holds "
+                                      f"the run directory; stop it (fuser -k {run_dir / LOCK}) and run again") from None
                 time.sleep(0.2)
         while stragglers := engines_in(run_dir):  # ranks that outlive a killed launcher
             if time.monotonic() > deadline:

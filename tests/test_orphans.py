@@ -63,7 +63,7 @@ def test_children_inherit_the_run_directory_lock(tmp_path):
         # the holder left the lock, but its child still has it: a re-run waits, then refuses
         (d / rundir.LOCK).write_text("999999999")  # a holder pid that is not running
         t0 = time.monotonic()
-        with pytest.raises(RunDirError, match="is gone but an engine it started still holds"):
+        with pytest.raises(RunDirError, match="an engine started by granflow .pid 999999999, no longer running"):
             with rundir.locked(d, orphan_wait_s=0.5):
                 pass
         assert time.monotonic() - t0 >= 0.5
@@ -72,6 +72,27 @@ def test_children_inherit_the_run_directory_lock(tmp_path):
         child.wait()
     with rundir.locked(d):
         pass
+
+
+def test_the_next_run_in_the_same_process_waits_for_the_last_ones_helpers(tmp_path):
+    # OpenMPI's singleton orted, spawned by a one-rank LIGGGHTS, keeps the inherited lock for a
+    # moment after LIGGGHTS has exited: the next run of the same scene in this process waits
+    d = tmp_path / "run"
+    with rundir.locked(d):
+        helper = processes.start(["sleep", "1.5"])
+    t0 = time.monotonic()
+    with rundir.locked(d, orphan_wait_s=10):
+        assert helper.poll() is not None and time.monotonic() - t0 > 0.5
+    helper = None
+    with rundir.locked(d):
+        helper = processes.start(["sleep", "30"])
+    try:
+        with pytest.raises(RunDirError, match=r"pid \d+, this process\) still holds"):
+            with rundir.locked(d, orphan_wait_s=0.3):
+                pass
+    finally:
+        helper.kill()
+        helper.wait()
 
 
 def test_a_re_run_waits_for_engine_processes_still_in_the_run_directory(tmp_path):
