@@ -127,6 +127,9 @@ def verify(run_dir: Path) -> list[str]:
     return problems
 
 
+_ACTIVE: set[str] = set()  # run directories this process holds in a `locked` block right now
+
+
 def _alive(pid: str) -> bool:
     try:
         os.kill(int(pid), 0)
@@ -148,6 +151,7 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
     are engine processes still working in ``run_dir`` (MPI ranks outliving their launcher).
     """
     run_dir.mkdir(parents=True, exist_ok=True)
+    key = os.path.realpath(run_dir)
     fd = os.open(run_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         deadline = time.monotonic() + orphan_wait_s
@@ -160,7 +164,8 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
                     holder = (run_dir / LOCK).read_text().strip() or "?"
                 except OSError:
                     holder = "?"
-                ours = holder == str(os.getpid())  # an earlier run of this process: its engine is ending
+                # held for this process, but by no run of it still going: an earlier run's engine is ending
+                ours = holder == str(os.getpid()) and key not in _ACTIVE
                 if _alive(holder) and not ours:
                     raise RunDirError(f"{run_dir}: another granflow process (pid {holder}) is running this "
                                       "scene; wait for it or stop it") from None
@@ -176,8 +181,12 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
             time.sleep(0.2)
         os.ftruncate(fd, 0)
         os.write(fd, str(os.getpid()).encode())
-        with passed_to_children(fd):
-            yield
+        _ACTIVE.add(key)
+        try:
+            with passed_to_children(fd):
+                yield
+        finally:
+            _ACTIVE.discard(key)
     finally:
         os.close(fd)
 
