@@ -13,7 +13,7 @@ import jinja2
 from . import paths
 from .errors import RenderError
 from .physics import next_prime_seed
-from .plan import Plan, make_plan
+from .plan import Plan, make_plan, spinup_split
 from .scene import Hopper, Scene
 
 TEMPLATE_SUFFIX = {"liggghts": "liggghts", "lammps": "lmp"}
@@ -165,6 +165,8 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "period": fmt(plan.period),
             "froude": fmt(plan.froude),
             "spinup_steps": plan.spinup_steps,
+            "spinup_chunks": spinup_split(plan)[0],
+            "spinup_rem": spinup_split(plan)[1],
             "rotate_steps": plan.rotate_steps,
             "rotate_chunk": plan.rotate_chunk,
             "rotate_max_chunks": plan.rotate_max_chunks,

@@ -139,6 +139,14 @@ def make_plan(scene: Scene) -> Plan:
                 rotate_steps=rot_chunk * rot_chunks, rotate_chunk=rot_chunk, rotate_max_chunks=rot_chunks)
 
 
+def spinup_split(plan: Plan) -> tuple[int, int]:
+    """Pure: the drum's spin-up as (full rotate chunks, remaining steps), so that a run with
+    checkpoints can write them during the spin-up too, at the measuring loop's cadence."""
+    if not plan.rotate_chunk:
+        return 0, plan.spinup_steps
+    return plan.spinup_steps // plan.rotate_chunk, plan.spinup_steps % plan.rotate_chunk
+
+
 def _every(interval: float | None, chunk_time: float) -> int:
     """Loop passes between checkpoints for a restart interval [s] (0: no checkpoints)."""
     if interval is None:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .engines.logwatch import LogFollower
-from .plan import Plan
+from .plan import Plan, spinup_split
 from .scene import Hopper, Scene
 
 PART = re.compile(r"^log\.part(\d{3})\.")
@@ -111,6 +111,8 @@ def resume_context(scene: Scene, plan: Plan, ck: Checkpoint) -> dict:
     discharged count (``count0``). LAMMPS counts discharged particles as m0 - mass(all) (+ those
     below the outlet not yet deleted), so its hopper needs m0 and n0 of the discharge start,
     printed with each checkpoint; its drum turns by omega (time - t_start), t_start from a MARK.
+    A drum checkpointed in its spin-up (label ``spinup``) runs the spin-up chunks left, then
+    measures as usual.
     """
     ctx: dict = {"file": ck.file, "step": ck.step, "label": ck.label}
     lammps = scene.engine == "lammps"
@@ -136,6 +138,13 @@ def resume_context(scene: Scene, plan: Plan, ck: Checkpoint) -> dict:
                 if lammps:
                     t_start = ck.marks["rotate_start_time"]
                     float(t_start)  # printed by LAMMPS: keep its digits, the deck's formula had them
+                    ctx.update(t_start=t_start)
+            elif ck.label == "spinup":
+                done = (ck.step - int(ck.marks["spinup_start"])) // plan.rotate_chunk
+                ctx.update(phase="spinup", chunks_left=max(0, spinup_split(plan)[0] - done))
+                if lammps:
+                    t_start = ck.marks["rotate_start_time"]
+                    float(t_start)
                     ctx.update(t_start=t_start)
             else:
                 ctx.update(phase="settled")

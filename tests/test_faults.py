@@ -19,6 +19,7 @@ from granflow import rundir
 from granflow.errors import RunDirError
 from granflow.flowrate import read_massflow
 from granflow.pipeline import run_dir_for, run_scene
+from granflow.plan import make_plan, spinup_split
 from granflow.scene import load_scene, load_yaml, scene_from_dict
 
 SCENES = Path(__file__).resolve().parent / "scenes"
@@ -103,6 +104,32 @@ def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path
     # trajectories differ; the angle must agree within the combined statistical error.
     diff = abs(r.results["angle_deg"] - ref.results["angle_deg"])
     assert diff <= 3 * np.hypot(r.results["angle_stderr_deg"], ref.results["angle_stderr_deg"])
+
+
+def test_sigkill_of_engine_mid_spinup_then_resume_skips_the_fill(tmp_path):
+    # a long spin-up (two measuring chunks of 0.25 s) checkpoints too: a kill in it costs one chunk
+    data = load_yaml(SCENES / "tiny_tumbler.yaml")
+    data["run"]["rotate"] = {"spinup": 0.5, "duration": 0.25}
+    data["run"]["restart_interval"] = 0.25
+    f = tmp_path / "tumbler.yaml"
+    f.write_text(yaml.safe_dump(data))
+    out = tmp_path / "runs"
+    d = run_dir_for(scene_from_dict(data), out)
+    proc = start_run(f, out)
+    wait_for_line(d, "GRANFLOW RESTART spinup", proc)
+    kill_engine(proc)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 1 and not rundir.is_complete(d)
+    r = run_scene(scene_from_dict(data), out, progress=False)
+    assert [c["phase"] for c in r.manifest["resumed_from"]] == ["spinup"]
+    # 0.5 s is one full chunk and a remainder: the resume runs only the remainder, then measures
+    full, rem = spinup_split(make_plan(scene_from_dict(data)))
+    assert (full, rem > 0) == (1, True)
+    deck = (d / "in.resume001.liggghts").read_text()
+    assert "spinup_loop" not in deck and f"run {rem} post no" in deck and "fix ins " not in deck
+    log = (d / "log.liggghts").read_text()
+    assert "GRANFLOW PHASE fill" not in log and "GRANFLOW PHASE settle" not in log
+    assert r.results["frames"] == 5 and r.results["angle_deg"] is not None
 
 
 def test_sigint_of_granflow_run_marks_failed_then_rerun_completes(tmp_path):

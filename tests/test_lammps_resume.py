@@ -24,7 +24,7 @@ from granflow import rundir
 from granflow.engines.lammps import find_lammps
 from granflow.errors import EngineNotFound
 from granflow.pipeline import run_dir_for, run_scene
-from granflow.plan import make_plan
+from granflow.plan import make_plan, spinup_split
 from granflow.resume import CannotResume, Checkpoint, resume_context
 from granflow.scene import load_yaml, scene_from_dict
 from test_faults import start_run, wait_for_line  # the same helpers as the LIGGGHTS fault tests
@@ -166,3 +166,24 @@ def test_run_scene_reruns_a_lammps_run_whose_checkpoint_cannot_be_resumed(tmp_pa
     assert r.manifest["resumed_from"] == [] and not (d / "resumed.json").exists()
     assert "GRANFLOW PHASE fill" in (d / "log.lammps").read_text()
     assert rundir.verify(d) == []
+
+
+def test_sigkill_mid_spinup_then_resume_equals_uninterrupted(tmp_path):
+    # a spin-up of two measuring chunks (0.25 s each) checkpoints like the measuring loop
+    data = lammps_scene("tumbler")
+    data["run"]["rotate"] = {"spinup": 0.5, "duration": 0.25, "target_stderr_deg": None}
+    ref = run_scene(scene_from_dict(data), tmp_path / "ref", progress=False)
+    d = kill_mid_run(data, tmp_path, "GRANFLOW RESTART spinup")
+    r = run_scene(scene_from_dict(data), tmp_path / "runs", progress=False)
+    assert_resumed_not_rerun(r, d, "spinup")
+    deck = (d / "in.resume001.lammps").read_text()
+    t_start = next(ln.split()[3] for ln in (d / "log.part001.lammps").read_text().splitlines()
+                   if ln.startswith("GRANFLOW MARK rotate_start_time"))
+    full, rem = spinup_split(make_plan(scene_from_dict(data)))  # one full chunk and a remainder
+    assert f"variable        t_start equal {t_start}" in deck and "spinup_loop" not in deck
+    assert full == 1 and f"run             {rem} post no" in deck
+    frames = sorted(p.name for p in (ref.run_dir / "dump").glob("frame.*.dump"))
+    assert frames and sorted(p.name for p in (d / "dump").glob("frame.*.dump")) == frames
+    assert all((d / "dump" / n).read_bytes() == (ref.run_dir / "dump" / n).read_bytes() for n in frames)
+    assert r.results["angle_deg"] == ref.results["angle_deg"]
+    assert_verified(d)
