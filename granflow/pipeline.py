@@ -20,7 +20,7 @@ from . import __version__, geometry, paths, results, rundir
 from .deck import deck_context, render_deck
 from .errors import GranflowError
 from .earlystop import EarlyStop
-from .resume import CannotResume, find_checkpoint, prepare, prune_checkpoints
+from .resume import CannotResume, drop_forced_restarts, find_checkpoint, prepare, prune_checkpoints
 from .plan import Plan, make_plan
 from .engines import EngineRun
 from .engines.logwatch import LogFollower
@@ -118,6 +118,7 @@ def _mark_failed(run_dir: Path, e: BaseException, started: float) -> None:
 
     On a full disk the record itself may not fit: the missing manifest still says 'not done'.
     """
+    drop_forced_restarts(run_dir)
     try:
         rundir.atomic_write_json(run_dir / rundir.FAILED, {
             "status": "failed", "error": str(e) or type(e).__name__, "type": type(e).__name__,

@@ -63,6 +63,13 @@ def prune_checkpoints(run_dir: Path, restarts: list[tuple[str, int, list[str]]],
             done.add((label, step))
 
 
+def drop_forced_restarts(run_dir: Path) -> None:
+    """Delete the ``restart_forced_*`` files LIGGGHTS writes when it is sent SIGTERM: resumes
+    start from announced checkpoints only, and these are as large as a checkpoint each."""
+    for p in run_dir.glob("restart_forced_*"):
+        p.unlink(missing_ok=True)
+
+
 def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
     """The newest announced checkpoint whose restart file exists, or None."""
     marks: dict[str, str] = {}
@@ -93,6 +100,7 @@ def prepare(scene: Scene, plan: Plan, run_dir: Path, ck: Checkpoint, log_name: s
     if out.exists():  # the screen of the interrupted attempt (MPI and engine messages) is kept too
         out.rename(run_dir / f"stdout.part{ck.parts + 1:03d}.txt")
     (run_dir / "failed.json").unlink(missing_ok=True)
+    drop_forced_restarts(run_dir)
     if ctx["phase"] == "discharge":
         _cut_massflow(run_dir / "massflow.txt", (ck.step - ctx["s0"]) * plan.dt)
     elif ctx["phase"] == "measure":

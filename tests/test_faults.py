@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
-from granflow import rundir
+from granflow import processes, rundir
 from granflow.errors import RunDirError
 from granflow.flowrate import read_massflow
 from granflow.pipeline import run_dir_for, run_scene
@@ -143,8 +143,11 @@ def test_sigint_of_granflow_run_marks_failed_then_rerun_completes(tmp_path):
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
     assert not (d / "manifest.json").exists()
     assert json.loads((d / "failed.json").read_text())["type"] == "KeyboardInterrupt"
-    time.sleep(0.5)
-    assert subprocess.run(["pgrep", "-f", f"liggghts.*{d.name}"], capture_output=True).returncode != 0
+    t0 = time.monotonic()
+    while processes.engines_in(d) and time.monotonic() - t0 < 5:  # OpenMPI's singleton orted ends last
+        time.sleep(0.1)
+    assert processes.engines_in(d) == []  # the engine was stopped with granflow
+    assert not list(d.glob("restart_forced_*"))  # LIGGGHTS' own restart on SIGTERM is not left behind
     r = run_scene(load_scene(scene_file), out, progress=False)
     assert rundir.is_complete(d) and not (d / "failed.json").exists() and r.results["mass_rate_kg_s"] > 0
 
