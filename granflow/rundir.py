@@ -11,6 +11,7 @@ import hashlib
 import json
 import os
 import shutil
+import socket
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -130,7 +131,16 @@ def verify(run_dir: Path) -> list[str]:
 _ACTIVE: set[str] = set()  # run directories this process holds in a `locked` block right now
 
 
-def _alive(pid: str) -> bool:
+def _holder(text: str) -> tuple[str, str]:
+    """(pid, host) from a lock file's "pid host" ("?" where unreadable; no host in old locks)."""
+    parts = text.split()
+    return (parts[0] if parts else "?"), (parts[1] if len(parts) > 1 else socket.gethostname())
+
+
+def _alive(pid: str, host: str) -> bool:
+    """Whether the lock's holder runs; one on another host (a shared file system) is taken to."""
+    if host != socket.gethostname():
+        return True
     try:
         os.kill(int(pid), 0)
     except (ValueError, ProcessLookupError):
@@ -161,13 +171,14 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
                 break
             except BlockingIOError:
                 try:
-                    holder = (run_dir / LOCK).read_text().strip() or "?"
+                    holder, host = _holder((run_dir / LOCK).read_text())
                 except OSError:
-                    holder = "?"
+                    holder, host = "?", socket.gethostname()
                 # held for this process, but by no run of it still going: an earlier run's engine is ending
-                ours = holder == str(os.getpid()) and key not in _ACTIVE
-                if _alive(holder) and not ours:
-                    raise RunDirError(f"{run_dir}: another granflow process (pid {holder}) is running this "
+                ours = holder == str(os.getpid()) and host == socket.gethostname() and key not in _ACTIVE
+                if _alive(holder, host) and not ours:
+                    where = "" if host == socket.gethostname() else f" on {host}"
+                    raise RunDirError(f"{run_dir}: another granflow process (pid {holder}{where}) is running this "
                                       "scene; wait for it or stop it") from None
                 if time.monotonic() > deadline:
                     who = "this process" if ours else "no longer running"
@@ -180,7 +191,7 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
                                   "run are still running in it; stop them and run again")
             time.sleep(0.2)
         os.ftruncate(fd, 0)
-        os.write(fd, str(os.getpid()).encode())
+        os.write(fd, f"{os.getpid()} {socket.gethostname()}".encode())
         _ACTIVE.add(key)
         try:
             with passed_to_children(fd):

@@ -74,6 +74,23 @@ def test_children_inherit_the_run_directory_lock(tmp_path):
         pass
 
 
+def test_a_lock_held_from_another_host_is_refused_at_once(tmp_path):
+    # on a shared file system the holder's pid means nothing here: it is taken to be running
+    d = tmp_path / "run"
+    with rundir.locked(d):
+        child = processes.start(["sleep", "30"])
+    try:
+        (d / rundir.LOCK).write_text("12345 node-b")
+        t0 = time.monotonic()
+        with pytest.raises(RunDirError, match=r"another granflow process \(pid 12345 on node-b\)"):
+            with rundir.locked(d, orphan_wait_s=10):
+                pass
+        assert time.monotonic() - t0 < 2
+    finally:
+        child.kill()
+        child.wait()
+
+
 def test_the_next_run_in_the_same_process_waits_for_the_last_ones_helpers(tmp_path):
     # OpenMPI's singleton orted, spawned by a one-rank LIGGGHTS, keeps the inherited lock for a
     # moment after LIGGGHTS has exited: the next run of the same scene in this process waits
