@@ -513,12 +513,25 @@ def report(rows_by_kind: dict[str, list[dict[str, Any]]], args: argparse.Namespa
     return "\n".join(lines) + "\n"
 
 
+def full_length_runs(out: Path, name: str) -> Iterator[Path]:
+    """Run directories under ``out`` of the scene ``name`` that ran to their full length
+    (complete, not stopped early)."""
+    import json
+
+    for man in sorted(Path(out).rglob("manifest.json")):
+        try:
+            m = json.loads(man.read_text())
+        except (OSError, ValueError):
+            continue
+        if m.get("name") == name and not m.get("early_stop"):
+            yield man.parent
+
+
 def replay_early_stops(out: Path) -> list[dict[str, Any]]:
     """Early stopping replayed on every full-length default-hopper table under ``out``: for each
     target of EARLY_TARGETS, how many runs it stops, when, and how far the stopped answer sits
     from the same run's HOPPER_WINDOW rate in units of its own error (the decision depends
     only on the table, so this is what those runs would have done)."""
-    import json
     import statistics
     import warnings
 
@@ -529,14 +542,8 @@ def replay_early_stops(out: Path) -> list[dict[str, Any]]:
     import hashlib
 
     tables, seen = [], set()
-    for man in sorted(Path(out).rglob("manifest.json")):
-        try:
-            m = json.loads(man.read_text())
-        except (OSError, ValueError):
-            continue
-        if m.get("name") != "hopper-default" or m.get("early_stop"):
-            continue
-        path = man.parent / "massflow.txt"
+    for run_dir in full_length_runs(out, "hopper-default"):
+        path = run_dir / "massflow.txt"
         digest = hashlib.sha256(path.read_bytes()).hexdigest()  # scenes that differ only in the target
         tab = read_massflow(path)
         if tab.time[-1] >= HOPPER_WINDOW[1] and digest not in seen:
@@ -579,13 +586,10 @@ def replay_drum_early_stops(out: Path) -> list[dict[str, Any]]:
     from granflow.scene import load_yaml, scene_from_dict
 
     runs, seen = [], set()
-    for man in sorted(Path(out).rglob("manifest.json")):
+    for run_dir in full_length_runs(out, "tumbler-default"):
         try:
-            m = json.loads(man.read_text())
-            res = json.loads((man.parent / "results.json").read_text())
+            res = json.loads((run_dir / "results.json").read_text())
         except (OSError, ValueError):
-            continue
-        if m.get("name") != "tumbler-default" or m.get("early_stop"):
             continue
         key = tuple(res.get("per_frame_deg") or ())
         if key and key not in seen:  # scenes that differ only in the target ran the same frames
