@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.epilog = ("An interrupted run (Ctrl-C, SIGTERM, a killed engine or a killed granflow) has no manifest and "
                  "is resumed by the same command from its last checkpoint (run.restart_interval of simulated "
                  "time); a run whose engine finished but whose analysis failed is analysed again without it. "
-                 "The engine never outlives granflow, and a second process on the same scene is refused.")
+                 "On Linux the engine never outlives granflow; a second process on the same scene is refused.")
     sp.add_argument("--out", default="runs", help="folder holding run directories (default: runs)")
     sp.add_argument("--np", type=int, default=1, help="MPI ranks for the engine (default 1)")
     sp.add_argument("--time-limit", type=float, default=None, metavar="S",
