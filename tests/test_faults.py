@@ -132,6 +132,31 @@ def test_sigkill_of_engine_mid_spinup_then_resume_skips_the_fill(tmp_path):
     assert r.results["frames"] == 5 and r.results["angle_deg"] is not None
 
 
+def test_checkpoint_announcements_reach_the_log_before_the_next_run_command_ends(tmp_path):
+    # LIGGGHTS buffers its log until a run command ends; a checkpoint announced just before a
+    # long run (the settled bed before the spin-up) would be lost with a kill during that run
+    data = load_yaml(SCENES / "tiny_tumbler.yaml")
+    data["run"]["rotate"] = {"spinup": 0.5, "duration": 0.25}
+    data["run"]["restart_interval"] = 0.25
+    f = tmp_path / "tumbler.yaml"
+    f.write_text(yaml.safe_dump(data))
+    out = tmp_path / "runs"
+    d = run_dir_for(scene_from_dict(data), out)
+    proc = start_run(f, out)
+    seen = None
+    while proc.poll() is None and seen is None:
+        text = (d / "log.liggghts").read_text(errors="replace") if (d / "log.liggghts").exists() else ""
+        if any(ln.startswith("GRANFLOW RESTART settled") for ln in text.splitlines()):
+            seen = text
+        time.sleep(0.02)
+    proc.communicate(timeout=300)
+    assert proc.returncode == 0 and seen is not None
+    final = (d / "log.liggghts").read_text()
+    before = final[:final.index("GRANFLOW RESTART settled")].count("Loop time")
+    # when the announcement was first on disk, the spin-up's first run command had not ended
+    assert seen.count("Loop time") == before
+
+
 def test_sigint_of_granflow_run_marks_failed_then_rerun_completes(tmp_path):
     scene_file = SCENES / "tiny_hopper.yaml"
     out = tmp_path / "runs"
