@@ -160,7 +160,7 @@ def _local_slopes(t: np.ndarray, y: np.ndarray, half: float) -> np.ndarray:
 
 def steady_window(t: Sequence[float], y: Sequence[float], *, smooth_fraction: float = 0.1,
                   tolerance: float = 0.1, central_fraction: float = 0.5,
-                  min_fraction: float = 0.2, max_tolerance: float = 0.3) -> tuple[float, float]:
+                  min_fraction: float = 0.2, max_tolerance: float = 0.3, bridge: bool = True) -> tuple[float, float]:
     """Steady part of a cumulative discharge curve y(t); returns (t_start, t_end) [s].
 
     Rule: (1) the active span runs from the last sample before y first rises to the
@@ -174,8 +174,8 @@ def steady_window(t: Sequence[float], y: Sequence[float], *, smooth_fraction: fl
     across an excursion that is one passing fluctuation (:func:`_bridged_run`: shorter
     than the smoothing window, within 2 tol of the reference, and followed by at least
     half a smoothing window back inside tol), which a start-up ramp or an emptying silo,
-    never coming back, is not; (5) it must cover at least ``min_fraction`` of the span,
-    else AnalysisError.
+    never coming back, is not (``bridge=False``: never carried across); (5) it must cover
+    at least ``min_fraction`` of the span, else AnalysisError.
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -211,7 +211,8 @@ def steady_window(t: Sequence[float], y: Sequence[float], *, smooth_fraction: fl
         if cands.size == 0:
             raise AnalysisError("no steady discharge window: the local rate never settles near its median")
         c = int(cands[np.argmin(np.abs(cands - c))])
-    a, b = _bridged_run(ts, np.abs(slopes - ref) / ref, good, c, gap=2.0 * half, min_run=half, cap=2.0 * tol)
+    a, b = _bridged_run(ts, np.abs(slopes - ref) / ref, good, c, gap=2.0 * half if bridge else 0.0,
+                        min_run=half, cap=2.0 * tol)
     if ts[b] - ts[a] < min_fraction * span:
         raise AnalysisError(
             f"no steady discharge window: the steady part ({ts[b] - ts[a]:.3g} s) is under "

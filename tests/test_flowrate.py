@@ -279,6 +279,8 @@ def test_a_passing_fluctuation_does_not_cut_the_steady_window():
     t, m = _with_dip(0.20, 0.9, 0.10)
     t0, t1 = steady_window(t, m)
     assert t0 < 0.75 and t1 > 1.9
+    u0, u1 = steady_window(t, m, bridge=False)  # the contiguous run alone stops at the dip
+    assert u1 - u0 < t1 - t0 - 0.3
     rate, _, _ = batch_rate(t, m, (t0, t1))
     assert rate == pytest.approx(RATE, rel=0.03)
 
