@@ -614,8 +614,25 @@ def replay_drum_early_stops(out: Path) -> list[dict[str, Any]]:
         rows.append({"target": target, "runs": len(runs), "stopped": len(shares),
                      "median_share": statistics.median(shares) if shares else float("nan"),
                      "z_mean": statistics.fmean(z) if z else float("nan"),
-                     "z_sd": statistics.stdev(z) if len(z) > 1 else float("nan")})
+                     "z_sd": statistics.stdev(z) if len(z) > 1 else float("nan"),
+                     "profile": frame_profile([r["per_frame_deg"] for r in runs])})
     return rows
+
+
+def frame_profile(series: list[list[float]]) -> list[float]:
+    """Pure: frame by frame, the mean over runs of the angle minus its run's mean [deg], over
+    the runs with the most common number of frames ([] with fewer than two such runs): what
+    the runs share at the same moment after they start turning."""
+    import statistics
+
+    if not series:
+        return []
+    n = statistics.mode(len(s) for s in series)
+    same = [s for s in series if len(s) == n]
+    if len(same) < 2:
+        return []
+    dev = [[a - statistics.fmean(s) for a in s] for s in same]
+    return [statistics.fmean(col) for col in zip(*dev)]
 
 
 def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dict[str, Any]]],
@@ -659,6 +676,12 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
                   "|---|---:|---:|---:|---:|"]
         lines += [f"| {r['target']:g} deg | {r['stopped']} of {r['runs']} | {r['median_share']:.0%} | "
                   f"{r['z_mean']:+.2f} | {r['z_sd']:.2f} |" for r in drum_replay]
+        prof = drum_replay[0].get("profile") or []
+        if prof:
+            lines.append("\nWhat the runs share frame by frame (mean over the runs of the angle minus its run's mean, "
+                         f"deg, frames 1-{len(prof)} of the measurement): " + " ".join(f"{x:+.2f}" for x in prof)
+                         + ". The runs all start turning from rest at the same moment, so their slumps keep in step "
+                         "and a stop right after a shared dip does not average it out.")
     lines += ["\n## granflow's own overhead\n",
               "Seconds granflow spends around the engine's loop, per run: rendering (deck, plan, meshes from the "
               "cache), following the log with the stability and early-stop checks, the analysis and the manifest; "

@@ -208,3 +208,10 @@ def test_report_only_starts_nothing(tmp_path: Path) -> None:
     row = t.measure(p, None, tmp_path, report_only=True)
     assert row["failed"] == t.NOT_FINISHED and row["value"] is None
     assert not any(tmp_path.rglob("*.liggghts"))  # no deck rendered, no engine started
+
+
+def test_frame_profile_is_what_the_runs_share() -> None:
+    shared = [0.0, -1.0, 1.0, 0.0]
+    runs = [[30 + x + e for x, e in zip(shared, noise)] for noise in ([0.1, 0, -0.1, 0], [-0.1, 0, 0.1, 0])]
+    assert t.frame_profile(runs + [[31.0, 32.0]]) == pytest.approx(shared)  # the odd-length run is left out
+    assert t.frame_profile([[1.0, 2.0]]) == []
