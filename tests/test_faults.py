@@ -56,17 +56,35 @@ def table(path: Path) -> np.ndarray:
     return np.column_stack([t.time, t.mass, t.count])
 
 
+def tumbler_scene(tmp_path: Path, spinup: float, duration: float) -> tuple[dict, Path, Path, Path]:
+    """The tiny drum with this spin-up and measurement [s] and checkpoints every 0.25 s:
+    (scene mapping, its file, the runs folder, its run directory)."""
+    data = load_yaml(SCENES / "tiny_tumbler.yaml")
+    data["run"]["rotate"] = {"spinup": spinup, "duration": duration}
+    data["run"]["restart_interval"] = 0.25
+    f = tmp_path / "tumbler.yaml"
+    f.write_text(yaml.safe_dump(data))
+    out = tmp_path / "runs"
+    return data, f, out, run_dir_for(scene_from_dict(data), out)
+
+
+def kill_engine_at(proc: subprocess.Popen, d: Path, prefix: str) -> str:
+    """SIGKILL the engine once its log has ``prefix``; the run is left failed, not complete.
+    Returns what granflow printed on stderr."""
+    wait_for_line(d, prefix, proc)
+    kill_engine(proc)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1 and not rundir.is_complete(d)
+    return err
+
+
 def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_path, tiny_runs):
     ref = tiny_runs["hopper"]
     scene_file = SCENES / "tiny_hopper.yaml"
     out = tmp_path / "runs"
     d = run_dir_for(load_scene(scene_file), out)
-    proc = start_run(scene_file, out)
-    wait_for_line(d, "GRANFLOW RESTART discharge", proc)
-    kill_engine(proc)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 1 and "killed by signal SIGKILL" in err
-    assert not rundir.is_complete(d)
+    err = kill_engine_at(start_run(scene_file, out), d, "GRANFLOW RESTART discharge")
+    assert "killed by signal SIGKILL" in err
     assert json.loads((d / "failed.json").read_text())["exit_status"] == -9
     r = run_scene(load_scene(scene_file), out, progress=False)
     assert not r.reused and r.manifest["resumed_from"][0]["phase"] == "discharge"
@@ -80,19 +98,9 @@ def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_p
 
 
 def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path):
-    data = load_yaml(SCENES / "tiny_tumbler.yaml")
-    data["run"]["rotate"] = {"spinup": 0.1, "duration": 0.75}
-    data["run"]["restart_interval"] = 0.25
-    f = tmp_path / "tumbler.yaml"
-    f.write_text(yaml.safe_dump(data))
+    data, f, out, d = tumbler_scene(tmp_path, spinup=0.1, duration=0.75)
     ref = run_scene(scene_from_dict(data), tmp_path / "ref", progress=False)
-    out = tmp_path / "runs"
-    d = run_dir_for(scene_from_dict(data), out)
-    proc = start_run(f, out)
-    wait_for_line(d, "GRANFLOW RESTART measure", proc)
-    kill_engine(proc)
-    proc.communicate(timeout=60)
-    assert proc.returncode == 1 and not rundir.is_complete(d)
+    kill_engine_at(start_run(f, out), d, "GRANFLOW RESTART measure")
     r = run_scene(scene_from_dict(data), out, progress=False)
     step = r.manifest["resumed_from"][0]["step"]
     assert r.manifest["resumed_from"][0]["phase"] == "measure"
@@ -108,18 +116,8 @@ def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path
 
 def test_sigkill_of_engine_mid_spinup_then_resume_skips_the_fill(tmp_path):
     # a long spin-up (two measuring chunks of 0.25 s) checkpoints too: a kill in it costs one chunk
-    data = load_yaml(SCENES / "tiny_tumbler.yaml")
-    data["run"]["rotate"] = {"spinup": 0.5, "duration": 0.25}
-    data["run"]["restart_interval"] = 0.25
-    f = tmp_path / "tumbler.yaml"
-    f.write_text(yaml.safe_dump(data))
-    out = tmp_path / "runs"
-    d = run_dir_for(scene_from_dict(data), out)
-    proc = start_run(f, out)
-    wait_for_line(d, "GRANFLOW RESTART spinup", proc)
-    kill_engine(proc)
-    proc.communicate(timeout=60)
-    assert proc.returncode == 1 and not rundir.is_complete(d)
+    data, f, out, d = tumbler_scene(tmp_path, spinup=0.5, duration=0.25)
+    kill_engine_at(start_run(f, out), d, "GRANFLOW RESTART spinup")
     r = run_scene(scene_from_dict(data), out, progress=False)
     assert [c["phase"] for c in r.manifest["resumed_from"]] == ["spinup"]
     # 0.5 s is one full chunk and a remainder: the resume runs only the remainder, then measures
@@ -135,13 +133,7 @@ def test_sigkill_of_engine_mid_spinup_then_resume_skips_the_fill(tmp_path):
 def test_checkpoint_announcements_reach_the_log_before_the_next_run_command_ends(tmp_path):
     # LIGGGHTS buffers its log until a run command ends; a checkpoint announced just before a
     # long run (the settled bed before the spin-up) would be lost with a kill during that run
-    data = load_yaml(SCENES / "tiny_tumbler.yaml")
-    data["run"]["rotate"] = {"spinup": 0.5, "duration": 0.25}
-    data["run"]["restart_interval"] = 0.25
-    f = tmp_path / "tumbler.yaml"
-    f.write_text(yaml.safe_dump(data))
-    out = tmp_path / "runs"
-    d = run_dir_for(scene_from_dict(data), out)
+    _, f, out, d = tumbler_scene(tmp_path, spinup=0.5, duration=0.25)
     proc = start_run(f, out)
     seen = None
     while proc.poll() is None and seen is None:
