@@ -153,6 +153,7 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
         d = parts.d_max
         half = geo.length / 2
         ins_half = half if plan.periodic_axis else half - 0.03 * d
+        spin_chunks, spin_rem = spinup_split(plan)
         ctx.update({
             "drum_radius": fmt(geo.radius),
             "drum_length": fmt(geo.length),
@@ -165,8 +166,8 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "period": fmt(plan.period),
             "froude": fmt(plan.froude),
             "spinup_steps": plan.spinup_steps,
-            "spinup_chunks": spinup_split(plan)[0],
-            "spinup_rem": spinup_split(plan)[1],
+            "spinup_chunks": spin_chunks,
+            "spinup_rem": spin_rem,
             "rotate_steps": plan.rotate_steps,
             "rotate_chunk": plan.rotate_chunk,
             "rotate_max_chunks": plan.rotate_max_chunks,
