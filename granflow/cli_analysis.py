@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from granflow.earlystop import CHECK_ROWS
 from granflow.errors import AnalysisError, DumpError
 
 __all__ = ["register", "cmd_flowrate", "cmd_repose"]
@@ -34,7 +35,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sp.add_argument("--until", type=float, metavar="T",
                     help="massflow table of a run stopped early at discharge time T [s] (its manifest's "
                          "early_stop.until_s): only the rows up to T, from the flow's onset, as granflow "
-                         "analyses such a run")
+                         "analyses such a run, its error pooled over the early-stop checks up to T")
+    sp.add_argument("--checks-from", type=float, metavar="S", default=0.3,
+                    help="with --until: discharge time [s] of the first early-stop check, the scene's "
+                         "run.discharge.min_duration (default 0.3); checks follow every %d rows" % CHECK_ROWS)
     sp.add_argument("--json", action="store_true", help="print the result as JSON")
     sp.add_argument("--progress", action="store_true", help="show a progress bar while reading dumps")
     sp.set_defaults(func=cmd_flowrate)
@@ -78,12 +82,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sp.set_defaults(func=cmd_repose)
 
 
+def early_stop_checks(path: str, until: float, first: float) -> list[float]:
+    """The discharge times [s] of the early-stop checks up to ``until`` [s] of a massflow
+    table, the first at ``first`` [s], at the table's median row spacing."""
+    import numpy as np
+
+    from granflow.earlystop import hopper_checks_until
+    from granflow.flowrate import read_massflow
+    from granflow.scene import DischargePhase
+
+    ri = float(np.median(np.diff(read_massflow(path).time)))
+    return hopper_checks_until(until, DischargePhase(min_duration=first, record_interval=ri))
+
+
 def cmd_flowrate(args: argparse.Namespace) -> int:
     """Handler of ``granflow flowrate``."""
     from granflow.flowrate import flowrate_from_dumps, flowrate_from_massflow, is_massflow_table
 
     kw = {"window": tuple(args.window)} if args.window else {}
     if len(args.paths) == 1 and is_massflow_table(args.paths[0]):
+        if args.until is not None:
+            kw["pool_ends"] = early_stop_checks(args.paths[0], args.until, args.checks_from)
         res = flowrate_from_massflow(args.paths[0], until_s=args.until, **kw)
         kind = "massflow table"
     else:

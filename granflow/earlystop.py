@@ -11,7 +11,8 @@ rows of the hopper's massflow table after ``min_duration``; every drum frame aft
 ``min_frames``), each on the data up to that point only, in order, however many of them
 have passed since the last poll. The run's answer is then computed from the data up to
 the point that stopped it (``until_s`` / ``frames_used`` in the manifest's ``early_stop``;
-the hopper's rate from the flow's onset to the stop, :func:`granflow.flowrate.running_rate`);
+the hopper's rate from the flow's onset to the stop, its error pooled over the checks made,
+:func:`granflow.flowrate.pooled_running_rate`);
 what the engine wrote while the stop was on its way is kept but not analysed. The same
 engine output therefore always gives the same stop and the same answer.
 """
@@ -47,32 +48,42 @@ def hopper_checkpoint(k: int, run: DischargePhase) -> float:
     return run.min_duration + k * CHECK_ROWS * run.record_interval
 
 
-def hopper_meets_target(t: np.ndarray, mass: np.ndarray, count: np.ndarray, until: float,
-                        run: DischargePhase) -> tuple[bool, float | None]:
-    """Pure: whether the rows up to ``until`` [s] measure a steady rate to the target relative
-    error, and that relative error (None where no steady rate can be measured yet)."""
-    from .flowrate import rows_until, running_rate
+def hopper_checks_until(until: float, run: DischargePhase) -> list[float]:
+    """Pure: the discharge times [s] of the hopper's early-stop checks up to ``until`` [s]."""
+    out: list[float] = []
+    while (c := hopper_checkpoint(len(out), run)) <= until + 0.5 * run.record_interval:
+        out.append(c)
+    return out
 
-    if int(rows_until(t, until, run.record_interval).sum()) < 20:
-        return False, None
+
+def hopper_meets_target(t: np.ndarray, mass: np.ndarray, count: np.ndarray, until: float,
+                        run: DischargePhase, prefixes: dict | None = None,
+                        pool: bool = True) -> tuple[bool, float | None]:
+    """Pure: whether the rows up to the check at ``until`` [s] measure a steady rate to the
+    target relative error, and that relative error (None where no steady rate can be measured
+    yet). The error is pooled over the checks so far (:func:`granflow.flowrate.pooled_running_rate`):
+    deciding on each check's own estimate stops runs on its low fluctuations. ``prefixes``:
+    see :func:`~granflow.flowrate.pooled_running_rate`. ``pool=False``: the check's own
+    estimate, the rule before pooling (for comparison)."""
+    from .flowrate import pooled_running_rate
+
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = running_rate(t, mass, count, until, run.record_interval)
+        ends = hopper_checks_until(until, run) if pool else [until]
+        res = pooled_running_rate(t, mass, count, ends, run.record_interval, prefixes=prefixes)
     except (GranflowError, ValueError):
         return False, None
-    w0, w1 = res.window_s
-    if w1 - w0 < 0.5 * until or not res.mass_rate_kg_s or res.mass_rate_stderr_kg_s is None:
-        return False, None  # most of the table is still start-up
+    if not res.mass_rate_kg_s or res.mass_rate_stderr_kg_s is None:
+        return False, None
     rel = res.mass_rate_stderr_kg_s / res.mass_rate_kg_s
     return rel < float(run.target_rel_error or 0.0), rel
 
 
 def first_hopper_stop(t: np.ndarray, mass: np.ndarray, count: np.ndarray,
-                      run: DischargePhase) -> dict[str, Any] | None:
+                      run: DischargePhase, pool: bool = True) -> dict[str, Any] | None:
     """Pure: the early stop a whole massflow table calls for (None: it never does). What the
-    watcher decides while the run goes on, in one call; for tests and for checking a run."""
-    return _Checks().hopper(t, mass, count, run)
+    watcher decides while the run goes on, in one call; for tests and for checking a run.
+    ``pool``: see :func:`hopper_meets_target`."""
+    return _Checks(pool).hopper(t, mass, count, run)
 
 
 def first_drum_stop(angles: list[float | None], rot: RotatePhase) -> dict[str, Any] | None:
@@ -84,9 +95,11 @@ def first_drum_stop(angles: list[float | None], rot: RotatePhase) -> dict[str, A
 class _Checks:
     """The checks made so far: the next checkpoint and how many in a row met the target."""
 
-    def __init__(self) -> None:
+    def __init__(self, pool: bool = True) -> None:
+        self.pool = pool
         self.k = 0  # next hopper checkpoint; for a drum, the next frame count minus min_frames
         self.below = 0
+        self.prefixes: dict = {}  # the hopper's rates up to each check made
 
     def record(self, ok: bool) -> bool:
         """Record one check; True once CONFIRM checks in a row have met the target."""
@@ -98,9 +111,10 @@ class _Checks:
                run: DischargePhase) -> dict[str, Any] | None:
         """Make every hopper check the table reaches that is not made yet; the stop, if one calls for it."""
         while (until := hopper_checkpoint(self.k, run)) <= t[-1] + 0.5 * run.record_interval:
-            ok, rel = hopper_meets_target(t, mass, count, until, run)
+            ok, rel = hopper_meets_target(t, mass, count, until, run, self.prefixes, self.pool)
             if self.record(ok):
-                return {"reason": f"relative stderr {rel:.3g} < {run.target_rel_error} on {CONFIRM} checks",
+                how = " (pooled)" if self.pool else ""
+                return {"reason": f"relative stderr {rel:.3g}{how} < {run.target_rel_error} on {CONFIRM} checks",
                         "until_s": float(until)}
         return None
 

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import dataclass, field, replace
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -53,9 +54,12 @@ class FlowRateResult:
     n_batches: int = 0
     n_samples: int = 0
     source: str = ""
+    #: Early-stop checks whose variance the standard errors are pooled over (0: not pooled).
+    pooled_checks: int = 0
 
     def to_dict(self) -> dict:
         """JSON-ready dict with the keys the pipeline stores."""
+        pooled = {"stderr_pooled_over_checks": self.pooled_checks} if self.pooled_checks else {}
         return {
             "mass_rate_kg_s": _f(self.mass_rate_kg_s),
             "mass_rate_stderr_kg_s": _f(self.mass_rate_stderr_kg_s),
@@ -63,7 +67,7 @@ class FlowRateResult:
             "number_rate_stderr_per_s": _f(self.number_rate_stderr_per_s),
             "window_s": [float(self.window_s[0]), float(self.window_s[1])],
             "bulk_density_kg_m3": _f(self.bulk_density_kg_m3),
-        }
+        } | pooled
 
 
 def _f(v: float | None) -> float | None:
@@ -312,7 +316,9 @@ def onset_window(t: Sequence[float], y: Sequence[float], *, smooth_s: float = 0.
     For a table that ends while the silo is still flowing (a run stopped early, or one being
     watched). Reference rate: the mean rate over the second half of the table's time span.
     Onset: the first sample whose local rate (OLS over ``smooth_s`` [s]) is within
-    ``tolerance`` of it. Unlike :func:`steady_window` the end is never cut by a passing
+    ``tolerance`` of it. The window starts ``smooth_s / 2`` after it, past the samples that
+    picked it: they were picked for running high, and measured with they bias the rate up
+    (by 0.12 of its error on synthetic tables read at 0.6 s, ``tests/test_early_stop_checks.py``). Unlike :func:`steady_window` the end is never cut by a passing
     fluctuation, so the window only grows as the table does. AnalysisError if the flow has
     no onset yet, or if the last ``smooth_s`` runs below ``1 - 2 tolerance`` of the rest of
     the second half (the silo is emptying: use :func:`steady_window` on the whole discharge).
@@ -336,7 +342,7 @@ def onset_window(t: Sequence[float], y: Sequence[float], *, smooth_s: float = 0.
     ok = np.nonzero(np.isfinite(slopes) & (slopes >= (1.0 - tolerance) * ref))[0]
     if ok.size == 0:
         raise AnalysisError("the discharge has not reached a steady rate yet")
-    return float(t[ok[0]]), t_end
+    return min(float(t[ok[0]]) + 0.5 * smooth_s, t_end), t_end
 
 
 def running_rate(t: np.ndarray, mass: np.ndarray | None, count: np.ndarray | None, until: float,
@@ -353,6 +359,81 @@ def running_rate(t: np.ndarray, mass: np.ndarray | None, count: np.ndarray | Non
                           n_batches=n_batches, **kw)
 
 
+#: A prefix of a discharge has a steady rate to measure once its onset window covers at
+#: least this share of its span (before, most of the table is start-up).
+STEADY_SHARE = 0.5
+
+
+def prefix_rate(t: np.ndarray, mass: np.ndarray | None, count: np.ndarray | None, until: float,
+                record_interval: float, n_batches: int = 10, **kw) -> FlowRateResult | None:
+    """Pure: :func:`running_rate` of the rows up to ``until`` [s], or None where no steady
+    rate can be measured yet: under 20 rows, no onset, a silo already emptying, or an onset
+    window shorter than STEADY_SHARE of ``until``."""
+    if int(rows_until(t, until, record_interval).sum()) < 20:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = running_rate(t, mass, count, until, record_interval, n_batches, **kw)
+    except (AnalysisError, ValueError):
+        return None
+    w0, w1 = res.window_s
+    primary, err = ((res.mass_rate_kg_s, res.mass_rate_stderr_kg_s) if mass is not None
+                    else (res.number_rate_per_s, res.number_rate_stderr_per_s))
+    if w1 - w0 < STEADY_SHARE * until or not primary or err is None:
+        return None
+    return res
+
+
+def pooled_running_rate(t: np.ndarray, mass: np.ndarray | None, count: np.ndarray | None,
+                        ends: Sequence[float], record_interval: float, n_batches: int = 10,
+                        prefixes: dict[float, FlowRateResult | None] | None = None, **kw) -> FlowRateResult:
+    """Pure: the rate of the rows up to the last of ``ends`` [s] (:func:`running_rate`), with
+    standard errors from the variance per unit time pooled over the prefixes ending at each
+    of ``ends`` that has a steady rate (:func:`prefix_rate`).
+
+    A steady flow's batch-means variance times the window length, D = stderr^2 T_w, is one
+    quantity whatever the window; its estimate from 10 batches scatters by about a quarter.
+    A run stopped when its own estimate first dips below a target stops on a low one, and
+    its error bar is then too small. The mean of D over the checks made so far scatters
+    less and is what early stopping decides on and reports: stderr = sqrt(mean D / T_w)
+    (``benchmarks/early_stop_calibration.py`` measures the difference on data with a known
+    answer). ``pooled_checks`` of the result counts the prefixes pooled; ``kw`` go to
+    :func:`running_rate`. ``prefixes``, kept by a caller whose table only grows (a watcher),
+    remembers the earlier prefixes' rates, so that each new end costs one more.
+    """
+    ends = sorted(float(e) for e in ends)
+    if not ends:
+        raise AnalysisError("need at least one prefix end to pool the standard error over")
+    memo = {} if prefixes is None else prefixes
+
+    def rate_to(end: float) -> FlowRateResult | None:
+        if end not in memo:
+            memo[end] = prefix_rate(t, mass, count, end, record_interval, n_batches, **kw)
+        return memo[end]
+
+    last = rate_to(ends[-1])
+    if last is None:
+        raise AnalysisError(f"the discharge up to {ends[-1]:.3g} s has no steady rate to measure yet")
+    dm, dn = [], []
+    for e in ends[:-1]:
+        r = rate_to(e)
+        if r is not None:
+            tw = r.window_s[1] - r.window_s[0]
+            dm.append(None if r.mass_rate_stderr_kg_s is None else r.mass_rate_stderr_kg_s ** 2 * tw)
+            dn.append(None if r.number_rate_stderr_per_s is None else r.number_rate_stderr_per_s ** 2 * tw)
+    tw = last.window_s[1] - last.window_s[0]
+
+    def pooled(own: float | None, earlier: list[float | None]) -> float | None:
+        if own is None:
+            return None
+        d = [own ** 2 * tw] + [x for x in earlier if x is not None]
+        return math.sqrt(sum(d) / len(d) / tw)
+
+    return replace(last, mass_rate_stderr_kg_s=pooled(last.mass_rate_stderr_kg_s, dm),
+                   number_rate_stderr_per_s=pooled(last.number_rate_stderr_per_s, dn), pooled_checks=1 + len(dm))
+
+
 def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarray:
     """Pure: mask of the massflow rows at or before ``until`` [s], with half a
     ``record_interval`` [s] of slack for the engine's rounding of times."""
@@ -360,16 +441,21 @@ def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarra
 
 
 def flowrate_from_massflow(path: PathLike, *, until_s: float | None = None, record_interval: float | None = None,
-                           **kw) -> FlowRateResult:
+                           pool_ends: Sequence[float] | None = None, **kw) -> FlowRateResult:
     """Steady discharge rate from a ``massflow.txt`` table; keywords as :func:`discharge_rate`.
     ``until_s``: a run stopped early at that discharge time [s]: only the rows up to it
     (within half a ``record_interval`` [s], by default the table's median row spacing),
-    from the flow's onset (:func:`running_rate`)."""
+    from the flow's onset (:func:`running_rate`); with ``pool_ends`` [s] (the early-stop
+    checks up to ``until_s``) its errors are pooled over them (:func:`pooled_running_rate`)."""
     tab = read_massflow(path)
     if until_s is not None:
         if kw.get("window") is not None:
             raise AnalysisError("give a window or the time the run was stopped (until), not both")
         ri = float(np.median(np.diff(tab.time))) if record_interval is None else record_interval
+        if pool_ends is not None:
+            ends = [e for e in pool_ends if e < until_s - 0.5 * ri] + [until_s]
+            res = pooled_running_rate(tab.time, tab.mass, tab.count, ends, ri, **kw)
+            return replace(res, source=tab.source)
         return running_rate(tab.time, tab.mass, tab.count, until_s, ri, source=tab.source, **kw)
     return discharge_rate(tab.time, tab.mass, tab.count, source=tab.source, **kw)
 

@@ -125,6 +125,32 @@ def discharge_series(rate: float, t_total: float, dt: float, *, t_start: float, 
     return t, np.cumsum(inc)
 
 
+def hopper_table(rate: float, t_total: float, dt: float, particle_mass: float, *, t_start: float = 0.02,
+                 t_ramp: float = 0.1, cv: float = 0.27, slow: float = 0.0, slow_tau: float = 0.1,
+                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A massflow table of a silo still flowing, with a known steady rate [kg/s]: rows every
+    ``dt`` [s] from ``dt``, particles counted per row with sd ``cv`` of the mean (rounded),
+    the rate ramping up over ``t_ramp`` [s] from ``t_start`` [s]. The recorded default-hopper
+    tables look like this: 8 particles a row, sd 0.27 of it, no correlation between rows.
+    ``slow``: relative sd of a slow modulation of the rate (Ornstein-Uhlenbeck, correlation
+    time ``slow_tau`` [s]), averaging out over the ensemble, not over one run.
+    Returns (time [s], cumulative mass [kg], cumulative count)."""
+    t = np.arange(1, int(round(t_total / dt)) + 1) * dt
+    mean = rate * dt / particle_mass
+    lam = mean * np.clip((t - t_start) / t_ramp, 0.0, 1.0)
+    if slow > 0:
+        phi = math.exp(-dt / slow_tau)
+        x = np.empty(t.size)
+        x[0] = rng.normal()
+        kick = rng.normal(size=t.size) * math.sqrt(1.0 - phi * phi)
+        for i in range(1, t.size):
+            x[i] = phi * x[i - 1] + kick[i]
+        lam = lam * (1.0 + slow * x)
+    n = np.maximum(0.0, np.round(rng.normal(lam, cv * mean * np.sqrt(np.clip(lam / mean, 0.0, None)))))
+    c = np.cumsum(n)
+    return t, c * particle_mass, c
+
+
 # --------------------------------------------------------------------------- drum bed
 
 

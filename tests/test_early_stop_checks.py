@@ -13,9 +13,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 from dumpgen import DrumScene, SynthFrame, discharge_series, frame_text  # noqa: E402
 
 from granflow.earlystop import (CHECK_ROWS, CONFIRM, EarlyStop, first_drum_stop, first_hopper_stop,  # noqa: E402
-                                hopper_checkpoint)
+                                hopper_checkpoint, hopper_checks_until)
 from granflow.errors import AnalysisError  # noqa: E402
-from granflow.flowrate import flowrate_from_massflow, onset_window, running_rate  # noqa: E402
+from granflow.flowrate import flowrate_from_massflow, onset_window, pooled_running_rate, running_rate  # noqa: E402
 from granflow.plan import make_plan  # noqa: E402
 from granflow.scene import load_yaml, scene_from_dict  # noqa: E402
 
@@ -167,8 +167,12 @@ def test_cli_until_repeats_the_analysis_of_a_stopped_run(tmp_path: Path, capsys)
                                       "--json"])
     assert args.func(args) == 0
     out = json.loads(capsys.readouterr().out)
-    ref = running_rate(t, m, n, stop["until_s"], 0.005)
+    ref = pooled_running_rate(t, m, n, hopper_checks_until(stop["until_s"], scene.run.discharge), 0.005)
     assert out["mass_rate_kg_s"] == pytest.approx(ref.mass_rate_kg_s, rel=1e-6)  # the table holds 9 digits
+    assert out["mass_rate_stderr_kg_s"] == pytest.approx(ref.mass_rate_stderr_kg_s, rel=1e-4)
+    assert out["stderr_pooled_over_checks"] == ref.pooled_checks > CONFIRM
+    rel = float(stop["reason"].split()[2])  # what the stop decided on is what is reported
+    assert out["mass_rate_stderr_kg_s"] / out["mass_rate_kg_s"] == pytest.approx(rel, rel=5e-3)  # printed to 3 digits
     assert out["window_s"][1] == pytest.approx(stop["until_s"], abs=0.003)
     args = build_parser().parse_args(["flowrate", str(tmp_path / "massflow.txt"), "--until", "0.8",
                                       "--window", "0.2", "0.5"])
@@ -191,3 +195,50 @@ def test_a_frame_still_being_written_is_read_at_the_next_look(tmp_path: Path) ->
     (tmp_path / "dump" / "frame.3000.dump").write_text(texts[2])
     stop(State("measure"))
     assert len(stop._angles) == 4  # the newest file is left for the next look
+
+
+def test_pooled_error_removes_most_of_the_early_stop_selection_on_known_rates() -> None:
+    """400 synthetic tables like the default hopper's (known rate): a stop decided on each
+    check's own error estimate happens when that estimate dips, and its error bar is too small;
+    the pooled error (what is shipped) is not far from the 1.1-1.2 that B = 10 batches and the
+    flow's onset give without any stop, and stops more of the runs."""
+    from dumpgen import hopper_table
+
+    d = load_yaml(Path(__file__).resolve().parents[1] / "inputs" / "hopper.yaml")
+    d["run"]["discharge"]["target_rel_error"] = 0.02
+    run = scene_from_dict(d).run.discharge
+    W = 0.0175
+
+    pooled, own = [], []
+    for seed in range(400):
+        t, m, n = hopper_table(W, 1.15, 0.005, 1.05e-5, rng=np.random.default_rng(seed))
+        if (st := first_hopper_stop(t, m, n, run)) is not None:
+            r = pooled_running_rate(t, m, n, hopper_checks_until(st["until_s"], run), run.record_interval)
+            pooled.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
+        if (st := first_hopper_stop(t, m, n, run, pool=False)) is not None:
+            r = running_rate(t, m, n, st["until_s"], run.record_interval)
+            own.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
+    sd_pooled, sd_own = np.std(pooled, ddof=1), np.std(own, ddof=1)
+    assert len(pooled) >= len(own) > 150
+    assert sd_pooled < 1.25 and sd_pooled < 0.92 * sd_own
+    assert abs(np.mean(pooled)) < 0.4
+
+
+def test_running_rate_is_not_biased_by_the_samples_that_found_the_onset() -> None:
+    """2000 known-rate tables read at a fixed time (no stop to select on): the mean of
+    (rate - true) / error is 0 within its own scatter. Measured from the onset sample itself,
+    it came out +0.12 (4.5 times its error): the onset is found where the local rate first runs
+    high enough."""
+    from dumpgen import hopper_table
+
+    W = 0.0175
+    z = []
+    for seed in range(2000):
+        t, m, n = hopper_table(W, 0.6, 0.005, 1.05e-5, rng=np.random.default_rng(10_000 + seed))
+        try:
+            r = running_rate(t, m, n, 0.6, 0.005)
+        except AnalysisError as e:  # the emptying guard, on a last 0.1 s that ran 20 % low by chance
+            assert "emptying" in str(e)
+            continue
+        z.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
+    assert len(z) > 1980 and abs(np.mean(z)) < 2.5 * np.std(z) / np.sqrt(len(z))
