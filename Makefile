@@ -10,7 +10,7 @@ NP    ?= 1
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
-.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-stiff bench-size bench-reader stability clean help
+.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-stiff bench-size bench-early bench-reader stability clean help
 
 help:   ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
@@ -53,6 +53,9 @@ bench-stiff: setup ## the same with a reference 100x stiffer than the default sc
 
 bench-size: setup ## cost against size: one hopper family, 5 000 to 100 000 particles (~10 min on 2 cores) -> benchmarks/results/cost_vs_size.*
 	$(PY) benchmarks/cost_vs_size.py
+
+bench-early: setup ## how honest an early-stopped hopper's error bar is: known-rate and recorded tables, analysis only (~2 min) -> benchmarks/results/early_stop_calibration.*
+	$(PY) benchmarks/early_stop_calibration.py
 
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis

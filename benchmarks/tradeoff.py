@@ -312,7 +312,7 @@ def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *,
     loop_s, psteps, _ = loop_stats(r.run_dir)
     row: dict[str, Any] = {"n_particles": m["results"].get("n_particles", ""),
                            "engine_wall_s": m["wall_time_s"], "loop_s": loop_s,
-                           "psteps_per_s": psteps / loop_s if loop_s else float("nan"),
+                           "psteps_per_s": psteps / loop_s if loop_s else float("nan"), "psteps": psteps,
                            "reused": r.reused, "run_dir": str(r.run_dir), "unit": unit, "failed": ""}
     row.update(overhead(scene, m, loop_s))
     row["cost_s"] = m["wall_time_s"] * np  # core-seconds
@@ -640,8 +640,8 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
                    sizes: list[dict[str, Any]], startup_s: float, replay: list[dict[str, Any]] | None = None,
                    drum_replay: list[dict[str, Any]] | None = None) -> str:
     lines = ["\n## Early stopping against a full-length run\n",
-             "The default scenes stopped early (hopper: once the rate's relative standard error is below the "
-             "target on three checks 0.05 s of discharge apart, as shipped 2 %; drum: the angle's standard error, "
+             "The default scenes stopped early (hopper: once the rate's relative standard error, pooled over the "
+             "checks so far, is below the target on three checks 0.05 s of discharge apart, as shipped 2 %; drum: the angle's standard error, "
              "here run.rotate.target_stderr_deg = 0.5, checked at every frame) and the same scenes run to their "
              "full length. Checks sit at fixed points of simulated time and the answer uses the data up to the "
              "stopping check, so these figures do not depend on the machine's speed.\n",
@@ -657,8 +657,9 @@ def extra_sections(early: list[dict[str, Any]], rows_by_kind: dict[str, list[dic
                 lines.append(f"\n{a['label']}: the target was not reached before the end of the run; no saving.")
                 continue
             z = (a["value"] - full["value"]) / math.hypot(a["stderr"], full["stderr"])
-            lines.append(f"\n{a['label']}: saves {1 - a['engine_wall_s'] / full['engine_wall_s']:.0%} of the "
-                         f"wall time; the answers differ by {z:+.1f} sigma.")
+            lines.append(f"\n{a['label']}: saves {1 - a['psteps'] / full['psteps']:.0%} of the engine's "
+                         f"particle-steps ({1 - a['engine_wall_s'] / full['engine_wall_s']:.0%} of the wall time, "
+                         f"which depends on what else the machine ran); the answers differ by {z:+.1f} sigma.")
     if replay:
         lines += ["\nReplayed on the discharge tables of every full-length default-hopper run of the benchmark "
                   f"(any modulus and step, {replay[0]['runs']} tables; the decision depends only on the table): "

@@ -317,9 +317,10 @@ def onset_window(t: Sequence[float], y: Sequence[float], *, smooth_s: float = 0.
     watched). Reference rate: the mean rate over the second half of the table's time span.
     Onset: the first sample whose local rate (OLS over ``smooth_s`` [s]) is within
     ``tolerance`` of it. The window starts ``smooth_s / 2`` after it, past the samples that
-    picked it: they were picked for running high, and measured with they bias the rate up
-    (by 0.12 of its error on synthetic tables read at 0.6 s, ``tests/test_early_stop_checks.py``). Unlike :func:`steady_window` the end is never cut by a passing
-    fluctuation, so the window only grows as the table does. AnalysisError if the flow has
+    picked it: they were picked for running high, and including them biases the rate up
+    (by 0.12 of its error on synthetic tables read at 0.6 s, tests/test_early_stop_checks.py).
+    Unlike :func:`steady_window` the end is never cut by a passing fluctuation, so the
+    window only grows as the table does. AnalysisError if the flow has
     no onset yet, or if the last ``smooth_s`` runs below ``1 - 2 tolerance`` of the rest of
     the second half (the silo is emptying: use :func:`steady_window` on the whole discharge).
     """
