@@ -20,7 +20,7 @@ from . import __version__, geometry, paths, results, rundir
 from .deck import deck_context, render_deck
 from .errors import GranflowError
 from .earlystop import EarlyStop
-from .resume import CannotResume, drop_forced_restarts, find_checkpoint, prepare, prune_checkpoints
+from .resume import CannotResume, deck_change, drop_forced_restarts, find_checkpoint, prepare, prune_checkpoints
 from .plan import Plan, make_plan
 from .engines import EngineRun
 from .engines.logwatch import LogFollower
@@ -132,13 +132,23 @@ ENGINE_DONE = "engine.json"
 
 
 def _same_deck(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], bool]:
-    """(plan, meshes in the run directory, whether its deck is what this scene renders today)."""
+    """(plan, meshes in the run directory, whether its deck computes what this scene's deck
+    computes today: the same text, or one that differs only in output, see :func:`deck_change`)."""
+    plan, meshes, change = _deck_change(scene, run_dir)
+    return plan, meshes, change is None
+
+
+def _deck_change(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], str | None]:
+    """(plan, meshes in the run directory, None or how its deck differs in what it computes
+    from the deck this scene renders today)."""
     plan = make_plan(scene)
     meshes = {p.stem: p for p in (run_dir / "meshes").glob("*.stl")}
     names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
     deck = run_dir / DECK_NAME[scene.engine]
-    same = deck.exists() and render_deck(scene, deck_context(scene, plan, names)) == deck.read_text()
-    return plan, meshes, same
+    if not deck.exists():
+        return plan, meshes, "it has no deck"
+    old, new = deck.read_text(), render_deck(scene, deck_context(scene, plan, names))
+    return plan, meshes, None if old == new else deck_change(old, new)
 
 
 def _record_engine(scene: Scene, run_dir: Path, er: EngineRun, early_stop: Any, started: float) -> None:
@@ -184,16 +194,18 @@ def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]
     deck = run_dir / DECK_NAME[scene.engine]
     ck = find_checkpoint(run_dir, LOG_NAME[scene.engine]) if deck.exists() else None
     if ck is not None:
-        plan, meshes, same = _same_deck(scene, run_dir)
+        plan, meshes, change = _deck_change(scene, run_dir)
         names = {k: f"meshes/{p.name}" for k, p in meshes.items()}
-        if same:
+        why = f"this granflow renders its deck differently: {change}" if change else None
+        if why is None:
             try:
                 ctx = prepare(scene, plan, run_dir, ck, LOG_NAME[scene.engine])
             except CannotResume as err:
-                warnings.warn(f"{run_dir.name}: cannot resume ({err}); running it again from the start",
-                              EngineWarning, stacklevel=3)
-                ctx = None
-        else:
+                why = str(err)
+        if why is not None:
+            kept = rundir.set_aside(run_dir)
+            warnings.warn(f"{run_dir.name}: cannot resume from {ck.file} ({why}); running it again from the start. "
+                          f"The interrupted attempt is kept in {kept}", EngineWarning, stacklevel=3)
             ctx = None
         if ctx is not None:
             resume_deck = run_dir / f"in.resume{ck.parts + 1:03d}.{scene.engine}"

@@ -18,6 +18,38 @@ from .plan import Plan, spinup_split
 from .scene import Hopper, Scene
 
 PART = re.compile(r"^log\.part(\d{3})\.")
+#: Deck lines that change only what is written to the screen and the log: comments, blank
+#: lines and ``print`` commands.
+_OUTPUT_ONLY = re.compile(r"^\s*(#|print\s|$)")
+_FLUSH = re.compile(r"\s+flush\s+(yes|no)\b")
+
+
+def _computing_lines(deck: str) -> list[tuple[int, str]]:
+    """(line number, text) of a deck's lines that can change what the engine computes, with
+    ``thermo_modify``'s ``flush`` keyword (when the log reaches the disk) taken out."""
+    out = []
+    for i, line in enumerate(deck.splitlines(), 1):
+        if _OUTPUT_ONLY.match(line):
+            continue
+        if line.lstrip().startswith("thermo_modify"):
+            line = _FLUSH.sub("", line)
+        out.append((i, " ".join(line.split())))
+    return out
+
+
+def deck_change(old: str, new: str) -> str | None:
+    """Pure: None where the deck ``new`` computes what ``old`` did (they differ at most in
+    comments, blank lines, ``print`` commands and log flushing), so that a run started from
+    ``old`` can be resumed by a granflow that renders ``new``; else where they first differ."""
+    a, b = _computing_lines(old), _computing_lines(new)
+    for (i, x), (j, y) in zip(a, b):
+        if x != y:
+            return f"line {i} was '{x}', is now '{y}' (line {j})"
+    if len(a) != len(b):
+        longer, n = (a, "removed") if len(a) > len(b) else (b, "added")
+        i, x = longer[min(len(a), len(b))]
+        return f"line {i} '{x}' was {n}"
+    return None
 
 
 @dataclass
@@ -71,16 +103,27 @@ def drop_forced_restarts(run_dir: Path) -> None:
 
 
 def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
-    """The newest announced checkpoint whose restart file exists, or None."""
+    """The newest announced checkpoint whose restart file exists, or None. An attempt's
+    announcements are read from its log, or from its screen output (``stdout.txt``) where that
+    has more of them: decks from before granflow flushed the log, and engines killed before
+    they flushed it."""
     marks: dict[str, str] = {}
     found: list[tuple[str, int, list[str]]] = []
     logs = _logs(run_dir, log_name)
     for log in logs:
-        f = LogFollower(log)
-        st = f.poll()
+        st = LogFollower(log).poll()
+        restarts = st.restarts
+        m = PART.match(log.name)
+        screen = run_dir / (f"stdout.part{m.group(1)}.txt" if m else "stdout.txt")
+        if screen.exists():  # line-buffered: ahead of a log the engine had not flushed when it died
+            sc = LogFollower(screen).poll()
+            if sc.restarts[:len(restarts)] == restarts:
+                restarts = sc.restarts
+            for k, v in sc.marks.items():
+                st.marks.setdefault(k, v)
         for k, v in st.marks.items():
             marks.setdefault(k, v)
-        found += st.restarts
+        found += restarts
     for label, step, extra in reversed(found):
         rel = checkpoint_file(label, step)
         if (run_dir / rel).exists():

@@ -215,6 +215,27 @@ def disk_full_error(run_dir: Path) -> "RunDirError":
                        "free some space and run again (finished runs are kept)")
 
 
+#: Where :func:`set_aside` keeps interrupted attempts, under the run directory's parent.
+SUPERSEDED = "superseded"
+
+
+def set_aside(run_dir: Path) -> Path:
+    """Move what an interrupted run left (not the lock) to ``<parent>/superseded/<name>-<UTC
+    time>/`` and return that folder: for an attempt whose checkpoints cannot be resumed, so
+    that hours of engine time are not deleted unasked."""
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    dest = run_dir.parent / SUPERSEDED / f"{run_dir.name}-{stamp}"
+    n = 1
+    while dest.exists():
+        n += 1
+        dest = run_dir.parent / SUPERSEDED / f"{run_dir.name}-{stamp}-{n}"
+    dest.mkdir(parents=True)
+    for p in run_dir.iterdir():
+        if p.name != LOCK:
+            p.rename(dest / p.name)
+    return dest
+
+
 def clear_incomplete(run_dir: Path) -> None:
     """Remove what an interrupted or failed run left, keeping the lock file."""
     for p in run_dir.iterdir():

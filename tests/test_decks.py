@@ -115,3 +115,22 @@ def test_meshes_have_unit_normals_pointing_into_the_vessel(kind):
             assert ((n * radial).sum(axis=1) < 0).all()
         else:  # caps point towards y = 0
             assert ((n[:, 1] * centroids[:, 1]) < 0).all(), name
+
+
+@pytest.mark.parametrize("name", ["liggghts_hopper.liggghts", "liggghts_tumbler.liggghts",
+                                  "lammps_hopper.lmp", "lammps_tumbler.lmp"])
+def test_a_resume_tells_output_changes_from_changes_in_what_the_deck_computes(name):
+    import re
+
+    from granflow.resume import deck_change
+
+    deck = (GOLDEN / name).read_text()
+    assert "flush yes" in deck
+    quieter = re.sub(r"^print ", "# print ", deck.replace(" flush yes", ""), flags=re.M).replace("\n\n", "\n")
+    quieter += "\n# a comment\n"
+    assert deck_change(deck, quieter) is None
+    run_line = next(ln for ln in deck.splitlines() if ln.startswith("run "))
+    longer = deck.replace(run_line, run_line.replace("run ", "run 1", 1), 1)
+    assert "is now 'run 1" in deck_change(deck, longer)
+    assert "was added" in deck_change(deck, deck + "run 10\n")
+    assert "was removed" in deck_change(deck + "run 10\n", deck)

@@ -258,3 +258,58 @@ def test_old_checkpoints_are_pruned_while_running_and_all_removed_when_complete(
     prune_checkpoints(tmp_path, announced, done=done)
     assert done == {("settled", 100), ("discharge", 200)}
     assert (tmp_path / "restart" / "settled.bin").exists()
+
+
+def test_a_deck_changed_only_in_its_output_resumes_and_any_other_change_keeps_the_attempt(tmp_path, tiny_runs):
+    """A granflow upgrade between an interruption and the re-run: a deck that differs only in
+    comments, prints or log flushing still resumes; any other difference runs the scene again
+    from the start, and the interrupted attempt (its checkpoints) is moved aside, not deleted."""
+    import re
+
+    from granflow.pipeline import EngineWarning
+
+    scene_file = SCENES / "tiny_hopper.yaml"
+    ref = tiny_runs["hopper"]
+    for root, edit, resumes in (
+            ("output", lambda s: s.replace(" flush yes", "").replace("# Walls", "# The walls"), True),
+            ("physics", lambda s: re.sub(r"^neighbor\s+\S+", "neighbor        0.0006", s, flags=re.M), False)):
+        out = tmp_path / root
+        d = run_dir_for(load_scene(scene_file), out)
+        kill_engine_at(start_run(scene_file, out), d, "GRANFLOW RESTART discharge")
+        deck = d / "in.liggghts"
+        old = deck.read_text()
+        deck.write_text(edit(old))  # as another granflow would have rendered it
+        assert deck.read_text() != old
+        if resumes:
+            r = run_scene(load_scene(scene_file), out, progress=False)
+            assert r.manifest["resumed_from"][0]["phase"] == "discharge"
+            np.testing.assert_allclose(table(d / "massflow.txt"), table(ref.run_dir / "massflow.txt"), rtol=1e-12)
+        else:
+            with pytest.warns(EngineWarning, match=r"cannot resume .*renders its deck differently: line \d+ was "
+                                                   r"'neighbor 0.0006 bin'.*kept in"):
+                r = run_scene(load_scene(scene_file), out, progress=False)
+            assert not r.manifest.get("resumed_from")
+            kept = list((out / rundir.SUPERSEDED).iterdir())
+            assert len(kept) == 1 and kept[0].name.startswith(d.name + "-")
+            assert list((kept[0] / "restart").glob("discharge.*.bin")) and (kept[0] / "log.liggghts").exists()
+            assert (kept[0] / "in.liggghts").read_text() == edit(old)
+        assert rundir.verify(d) == []
+
+
+def test_a_checkpoint_announced_on_the_screen_but_not_yet_in_the_log_is_found(tmp_path):
+    """An engine killed before it flushed its log (decks from before log flushing buffer it
+    for a whole run command) has its last announcement only on the line-buffered screen."""
+    from granflow.resume import find_checkpoint
+
+    (tmp_path / "restart").mkdir()
+    for f in ("settled.bin", "spinup.3770498.bin"):
+        (tmp_path / "restart" / f).write_bytes(b"restart")
+    log = ("GRANFLOW RESTART settled 1353518\nGRANFLOW MARK spinup_start 1353518\n"
+           "Loop time of 2968.62 on 1 procs for 2416980 steps with 2430 atoms\n")
+    (tmp_path / "log.liggghts").write_text(log)
+    assert find_checkpoint(tmp_path, "log.liggghts").label == "settled"
+    (tmp_path / "stdout.txt").write_text(log + "GRANFLOW RESTART spinup 3770498\n 3867178 2430 1.7e-05\n")
+    ck = find_checkpoint(tmp_path, "log.liggghts")
+    assert (ck.label, ck.step, ck.marks["spinup_start"]) == ("spinup", 3770498, "1353518")
+    (tmp_path / "stdout.txt").write_text("GRANFLOW RESTART settled 999\n")  # another attempt's screen: ignored
+    assert find_checkpoint(tmp_path, "log.liggghts").step == 1353518
