@@ -8,6 +8,7 @@ import sys
 
 from granflow.earlystop import CHECK_ROWS
 from granflow.errors import AnalysisError, DumpError
+from granflow.scene import DischargePhase
 
 __all__ = ["register", "cmd_flowrate", "cmd_repose"]
 
@@ -36,9 +37,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="massflow table of a run stopped early at discharge time T [s] (its manifest's "
                          "early_stop.until_s): only the rows up to T, from the flow's onset, as granflow "
                          "analyses such a run, its error pooled over the early-stop checks up to T")
-    sp.add_argument("--checks-from", type=float, metavar="S", default=0.3,
+    first = DischargePhase.model_fields["min_duration"].default
+    sp.add_argument("--checks-from", type=float, metavar="S", default=first,
                     help="with --until: discharge time [s] of the first early-stop check, the scene's "
-                         "run.discharge.min_duration (default 0.3); checks follow every %d rows" % CHECK_ROWS)
+                         f"run.discharge.min_duration (default {first:g}); checks follow every {CHECK_ROWS} rows")
     sp.add_argument("--json", action="store_true", help="print the result as JSON")
     sp.add_argument("--progress", action="store_true", help="show a progress bar while reading dumps")
     sp.set_defaults(func=cmd_flowrate)
@@ -89,7 +91,6 @@ def early_stop_checks(path: str, until: float, first: float) -> list[float]:
 
     from granflow.earlystop import hopper_checks_until
     from granflow.flowrate import read_massflow
-    from granflow.scene import DischargePhase
 
     ri = float(np.median(np.diff(read_massflow(path).time)))
     return hopper_checks_until(until, DischargePhase(min_duration=first, record_interval=ri))
