@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     tables = recorded_tables(args.runs)
     flow = flow_of(tables)
     syn, zs = synthetic(flow, args.tables, run_for)
-    rows = syn + recorded(tables, run_for)
+    rows = syn + (recorded(tables, run_for) if tables else [])  # no recorded table: synthetic only
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "early_stop_calibration.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
