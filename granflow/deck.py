@@ -128,7 +128,9 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
         "restart_enabled": plan.checkpoint_every > 0,
         "discharge_ckpt_every": plan.checkpoint_every,
         "rotate_ckpt_every": plan.checkpoint_every,
+        "settle_ckpt_every": plan.settle_ckpt_every if plan.checkpoint_every > 0 else 0,
         "resume": resume,
+        "settle_resume": bool(resume) and resume.get("phase") == "settle",
     }
     if isinstance(geo, Hopper):
         ctx.update({

@@ -57,6 +57,7 @@ class Plan:
     rotate_chunk: int = 0
     rotate_max_chunks: int = 0
     checkpoint_every: int = 0  # measuring-loop passes between restart files (0: none)
+    settle_ckpt_every: int = 0  # settling chunks between restart files (0: none)
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
@@ -96,6 +97,8 @@ def make_plan(scene: Scene) -> Plan:
         fill_chunk=steps(0.02, dt),
         fill_max_chunks=max(1, int(math.ceil(run.fill.max_time / 0.02))),
     )
+    common["settle_ckpt_every"] = settle_checkpoints(run.settle.checkpoint_psteps, run.restart_interval,
+                                                     common["settle_chunk"], n, common["settle_max_chunks"])
     d_max = parts.d_max
     if isinstance(geo, Hopper):
         rs = geo.silo_diameter / 2
@@ -145,6 +148,16 @@ def spinup_split(plan: Plan) -> tuple[int, int]:
     if not plan.rotate_chunk:
         return 0, plan.spinup_steps
     return plan.spinup_steps // plan.rotate_chunk, plan.spinup_steps % plan.rotate_chunk
+
+
+def settle_checkpoints(psteps: float | None, restart_interval: float | None, settle_chunk: int, n: int,
+                       max_chunks: int) -> int:
+    """Pure: settling chunks between checkpoints, one every ``psteps`` particle-steps (0: none,
+    also where checkpoints are off or the settle could never reach one)."""
+    if psteps is None or restart_interval is None:
+        return 0
+    every = max(1, int(math.ceil(psteps / (settle_chunk * n))))
+    return every if every < max_chunks else 0
 
 
 def _every(interval: float | None, chunk_time: float) -> int:

@@ -18,9 +18,9 @@ from .plan import Plan, spinup_split
 from .scene import Hopper, Scene
 
 PART = re.compile(r"^log\.part(\d{3})\.")
-#: Deck lines that change only what is written to the screen and the log: comments, blank
-#: lines and ``print`` commands.
-_OUTPUT_ONLY = re.compile(r"^\s*(#|print\s|$)")
+#: Deck lines that change only what is written: comments, blank lines, ``print`` commands,
+#: and the checkpoints (the ``ckpt_due`` test and the restart file it writes).
+_OUTPUT_ONLY = re.compile(r'^\s*(#|print\s|$|variable\s+ckpt_due\s|if "\$\{ckpt_due\} > 0" then "write_restart )')
 _FLUSH = re.compile(r"\s+flush\s+(yes|no)\b")
 
 
@@ -39,8 +39,9 @@ def _computing_lines(deck: str) -> list[tuple[int, str]]:
 
 def deck_change(old: str, new: str) -> str | None:
     """Pure: None where the deck ``new`` computes what ``old`` did (they differ at most in
-    comments, blank lines, ``print`` commands and log flushing), so that a run started from
-    ``old`` can be resumed by a granflow that renders ``new``; else where they first differ."""
+    comments, blank lines, ``print`` commands, log flushing and where checkpoints are
+    written), so that a run started from ``old`` can be resumed by a granflow that renders
+    ``new``; else where they first differ."""
     a, b = _computing_lines(old), _computing_lines(new)
     for (i, x), (j, y) in zip(a, b):
         if x != y:
@@ -163,12 +164,15 @@ def resume_context(scene: Scene, plan: Plan, ck: Checkpoint) -> dict:
     below the outlet not yet deleted), so its hopper needs m0 and n0 of the discharge start,
     printed with each checkpoint; its drum turns by omega (time - t_start), t_start from a MARK.
     A drum checkpointed in its spin-up (label ``spinup``) runs the spin-up chunks left, then
-    measures as usual.
+    measures as usual. A bed checkpointed while settling (label ``settle``, its loop counter
+    printed with it) settles on from the next chunk, then goes on as a fresh run.
     """
     ctx: dict = {"file": ck.file, "step": ck.step, "label": ck.label}
     lammps = scene.engine == "lammps"
     try:
-        if isinstance(scene.geometry, Hopper):
+        if ck.label == "settle":  # the settling chunks left, then on as a fresh run
+            ctx.update(phase="settle", settle_i=int(ck.extra[0]))
+        elif isinstance(scene.geometry, Hopper):
             if ck.label == "discharge":
                 s0 = int(ck.marks["discharge_start"])
                 done = (ck.step - s0) // plan.discharge_chunk

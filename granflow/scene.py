@@ -202,6 +202,9 @@ class SettlePhase(_Strict):
     check_interval: Positive = 0.01  # s between checks
     min_time: NonNegative = 0.05  # s
     max_time: Positive = 2.0  # s
+    #: Particle-steps (particles x steps) of settling between checkpoints, about 10 min of one
+    #: core; a stiff bed rings for long, a default scene settles before the first (null: none).
+    checkpoint_psteps: Positive | None = 2e9
 
 
 class DischargePhase(_Strict):
@@ -296,14 +299,28 @@ class Scene(_Strict):
         return v
 
     def canonical(self) -> dict[str, Any]:
-        """Canonical, JSON-able parameters: defaults filled, floats normalised."""
+        """Canonical, JSON-able parameters: defaults filled (but for :data:`ADDED_OPTIONS` at
+        their default), floats normalised."""
         data = self.model_dump(mode="json", exclude={"name", "description"})
+        for path, model in ADDED_OPTIONS.items():
+            *outer, key = path
+            d = data
+            for k in outer:
+                d = d[k]
+            if d.get(key) == model.model_fields[key].default:
+                del d[key]
         return _normalise(data)
 
     def scene_id(self) -> str:
         """Content hash of the canonical parameters (12 hex digits)."""
         blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+#: Options added after scenes were first hashed, with the model that holds each: left out
+#: of the canonical form (so of the scene id) while at their default, so that a new option
+#: does not move every existing run to a new directory.
+ADDED_OPTIONS: dict[tuple[str, ...], type[BaseModel]] = {("run", "settle", "checkpoint_psteps"): SettlePhase}
 
 
 def _normalise(obj: Any) -> Any:

@@ -134,3 +134,30 @@ def test_a_resume_tells_output_changes_from_changes_in_what_the_deck_computes(na
     assert "is now 'run 1" in deck_change(deck, longer)
     assert "was added" in deck_change(deck, deck + "run 10\n")
     assert "was removed" in deck_change(deck + "run 10\n", deck)
+
+
+def test_settle_checkpoints_come_with_the_cost_of_settling():
+    from granflow.plan import make_plan, settle_checkpoints
+
+    d = load_yaml(ROOT / "inputs" / "hopper.yaml")
+    plan = make_plan(scene_from_dict(d))
+    assert plan.settle_ckpt_every == 0  # the default bed settles in far fewer particle-steps
+    assert "restart/settle.*" not in (GOLDEN / "liggghts_hopper.liggghts").read_text()
+    d["material"]["youngs_modulus"] = 7e10  # soda-lime glass: about 20 min of settling on one core
+    d["run"]["timestep_fraction"] = 0.1
+    glass = make_plan(scene_from_dict(d))
+    every = glass.settle_ckpt_every
+    assert 1 <= every < glass.settle_max_chunks
+    assert (every - 1) * glass.settle_chunk * glass.n_particles < 2e9 <= every * glass.settle_chunk * glass.n_particles
+    assert settle_checkpoints(None, 0.25, 100, 10, 50) == 0 and settle_checkpoints(1e3, None, 100, 10, 50) == 0
+
+
+def test_an_option_added_later_moves_no_run_while_at_its_default():
+    d = load_yaml(ROOT / "inputs" / "hopper.yaml")
+    base = scene_from_dict(d).scene_id()
+    assert base in (GOLDEN / "liggghts_hopper.liggghts").read_text()  # the id the golden deck was made with
+    e = copy.deepcopy(d)
+    e["run"].setdefault("settle", {})["checkpoint_psteps"] = 2e9  # the default, spelled out
+    assert scene_from_dict(e).scene_id() == base
+    e["run"]["settle"]["checkpoint_psteps"] = 1e9
+    assert scene_from_dict(e).scene_id() != base

@@ -313,3 +313,31 @@ def test_a_checkpoint_announced_on_the_screen_but_not_yet_in_the_log_is_found(tm
     assert (ck.label, ck.step, ck.marks["spinup_start"]) == ("spinup", 3770498, "1353518")
     (tmp_path / "stdout.txt").write_text("GRANFLOW RESTART settled 999\n")  # another attempt's screen: ignored
     assert find_checkpoint(tmp_path, "log.liggghts").step == 1353518
+
+
+def test_sigkill_while_settling_then_resume_settles_on_from_its_checkpoint(tmp_path):
+    """A stiff bed settles for long (a glass hopper for 29 min): a kill then must not cost the
+    fill and the settling done. Checkpoints here every settling chunk; the resumed run settles
+    on from the next one, and its discharge is the uninterrupted run's."""
+    data = load_yaml(SCENES / "tiny_hopper.yaml")
+    data["run"].setdefault("settle", {})["checkpoint_psteps"] = 1e5  # every chunk of this tiny bed
+    data["run"]["settle"]["min_time"] = 0.05  # five chunks at least, so the kill lands in the settle
+    data["run"]["discharge"]["target_rel_error"] = None
+    f = tmp_path / "scene.yaml"
+    f.write_text(yaml.safe_dump(data))
+    scene = scene_from_dict(data)
+    assert make_plan(scene).settle_ckpt_every == 1
+    ref = run_scene(scene, tmp_path / "ref", progress=False)
+    out = tmp_path / "runs"
+    d = run_dir_for(scene, out)
+    kill_engine_at(start_run(f, out), d, "GRANFLOW RESTART settle")
+    r = run_scene(scene_from_dict(data), out, progress=False)
+    ck = r.manifest["resumed_from"][0]
+    assert ck["phase"] == "settle" and ck["file"].startswith("restart/settle.")
+    deck = (d / "in.resume001.liggghts").read_text()
+    assert "fix ins " not in deck and "read_restart" in deck and "mesh_plug" in deck
+    log = (d / "log.liggghts").read_text()
+    assert "GRANFLOW PHASE fill" not in log and "GRANFLOW SETTLED" in log
+    assert (d / "settled.dump").exists() and r.results["n_particles"] == ref.results["n_particles"]
+    np.testing.assert_allclose(table(d / "massflow.txt"), table(ref.run_dir / "massflow.txt"), rtol=1e-9)
+    assert rundir.verify(d) == []

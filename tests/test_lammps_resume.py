@@ -79,7 +79,7 @@ def assert_resumed_not_rerun(r, d: Path, phase: str) -> int:
     deck = (d / ck["deck"]).read_text()
     assert f"read_restart    {ck['file']}" in deck and "create_box" not in deck
     log = (d / "log.lammps").read_text()
-    assert "GRANFLOW PHASE fill" not in log and "GRANFLOW PHASE settle" not in log
+    assert "GRANFLOW PHASE fill" not in log and ("GRANFLOW PHASE settle" in log) == (phase == "settle")
     assert (d / "log.part001.lammps").exists()  # the killed attempt's log is kept
     return ck["step"]
 
@@ -186,4 +186,31 @@ def test_sigkill_mid_spinup_then_resume_equals_uninterrupted(tmp_path):
     assert frames and sorted(p.name for p in (d / "dump").glob("frame.*.dump")) == frames
     assert all((d / "dump" / n).read_bytes() == (ref.run_dir / "dump" / n).read_bytes() for n in frames)
     assert r.results["angle_deg"] == ref.results["angle_deg"]
+    assert_verified(d)
+
+
+@pytest.mark.parametrize("kind", ["hopper", "tumbler"])
+def test_sigkill_while_settling_then_resume_equals_uninterrupted(tmp_path, kind):
+    data = lammps_scene(kind)
+    data["run"].setdefault("settle", {})["checkpoint_psteps"] = 5e4  # every chunk of these tiny beds
+    data["run"]["settle"]["min_time"] = 0.05  # five chunks at least, so the kill lands in the settle
+    assert make_plan(scene_from_dict(data)).settle_ckpt_every == 1
+    ref = run_scene(scene_from_dict(data), tmp_path / "ref", progress=False)
+    d = kill_mid_run(data, tmp_path, "GRANFLOW RESTART settle")
+    r = run_scene(scene_from_dict(data), tmp_path / "runs", progress=False)
+    assert_resumed_not_rerun(r, d, "settle")
+    deck = (d / "in.resume001.lammps").read_text()
+    assert "create_atoms" not in deck and "GRANFLOW SETTLED" in (d / "log.lammps").read_text()
+    # the settle goes on from its checkpoint: what follows is the uninterrupted run's, bit for bit
+    if kind == "hopper":
+        assert "wall_plug" in deck
+        assert (d / "settled.dump").read_bytes() == (ref.run_dir / "settled.dump").read_bytes()
+        np.testing.assert_array_equal(np.loadtxt(d / "massflow.txt", comments="#"),
+                                      np.loadtxt(ref.run_dir / "massflow.txt", comments="#"))
+        assert r.results["mass_rate_kg_s"] == ref.results["mass_rate_kg_s"]
+    else:
+        frames = sorted(p.name for p in (ref.run_dir / "dump").glob("frame.*.dump"))
+        assert frames and frames == sorted(p.name for p in (d / "dump").glob("frame.*.dump"))
+        assert all((d / "dump" / n).read_bytes() == (ref.run_dir / "dump" / n).read_bytes() for n in frames)
+        assert r.results["angle_deg"] == ref.results["angle_deg"]
     assert_verified(d)
