@@ -55,7 +55,7 @@ def deck_change(old: str, new: str) -> str | None:
 
 @dataclass
 class Checkpoint:
-    label: str  # settled | discharge | measure
+    label: str  # settle | settled | discharge | spinup | measure
     step: int
     file: str  # relative to the run directory
     marks: dict[str, str]
