@@ -95,8 +95,8 @@ def summary(z: list[float], rel: list[float], stops: list[float], n: int) -> dic
 def synthetic(flow: dict[str, float], n_tables: int, run_for) -> tuple[list[dict[str, Any]], dict]:
     """Rows for every model, target and rule on ``n_tables`` known-answer tables; and the
     pooled rule's z values on the as-recorded tables, by target (for the plot)."""
-    from granflow.earlystop import first_hopper_stop, hopper_checks_until
-    from granflow.flowrate import pooled_running_rate, running_rate
+    from granflow.earlystop import first_hopper_stop, hopper_answer
+    from granflow.flowrate import running_rate
 
     rows, zs = [], {}
     W, ri = flow["rate_kg_s"], 0.005
@@ -111,8 +111,7 @@ def synthetic(flow: dict[str, float], n_tables: int, run_for) -> tuple[list[dict
                     st = first_hopper_stop(t, m, c, run, pool=pool)
                     if st is None:
                         continue
-                    ends = hopper_checks_until(st["until_s"], run) if pool else [st["until_s"]]
-                    r = pooled_running_rate(t, m, c, ends, ri)
+                    r = hopper_answer(t, m, c, st["until_s"], run, pool)
                     z.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
                     rel.append(r.mass_rate_kg_s / W - 1)
                     stops.append(st["until_s"])
@@ -139,8 +138,8 @@ def synthetic(flow: dict[str, float], n_tables: int, run_for) -> tuple[list[dict
 
 
 def recorded(tables: list[Any], run_for) -> list[dict[str, Any]]:
-    from granflow.earlystop import first_hopper_stop, hopper_checks_until
-    from granflow.flowrate import batch_rate, pooled_running_rate
+    from granflow.earlystop import first_hopper_stop, hopper_answer
+    from granflow.flowrate import batch_rate
 
     rows = []
     for target in TARGETS:
@@ -151,8 +150,7 @@ def recorded(tables: list[Any], run_for) -> list[dict[str, Any]]:
                 st = first_hopper_stop(tab.time, tab.mass, tab.count, run, pool=pool)
                 if st is None:
                     continue
-                ends = hopper_checks_until(st["until_s"], run) if pool else [st["until_s"]]
-                r = pooled_running_rate(tab.time, tab.mass, tab.count, ends, run.record_interval)
+                r = hopper_answer(tab.time, tab.mass, tab.count, st["until_s"], run, pool)
                 full = batch_rate(tab.time, tab.mass, HOPPER_WINDOW)[0]
                 z.append((r.mass_rate_kg_s - full) / r.mass_rate_stderr_kg_s)
                 rel.append(r.mass_rate_kg_s / full - 1)

@@ -17,7 +17,6 @@ point costs seconds; these are figures, not test assertions.
 
 from __future__ import annotations
 
-import copy
 import csv
 import tempfile
 import time

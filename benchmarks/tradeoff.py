@@ -535,8 +535,8 @@ def replay_early_stops(out: Path) -> list[dict[str, Any]]:
     import statistics
     import warnings
 
-    from granflow.earlystop import first_hopper_stop, hopper_checks_until
-    from granflow.flowrate import batch_rate, pooled_running_rate, read_massflow
+    from granflow.earlystop import first_hopper_stop, hopper_answer
+    from granflow.flowrate import batch_rate, read_massflow
     from granflow.scene import load_yaml, scene_from_dict
 
     import hashlib
@@ -561,8 +561,7 @@ def replay_early_stops(out: Path) -> list[dict[str, Any]]:
                 st = first_hopper_stop(tab.time, tab.mass, tab.count, run)
                 if st is None:
                     continue
-                r = pooled_running_rate(tab.time, tab.mass, tab.count, hopper_checks_until(st["until_s"], run),
-                                        run.record_interval)
+                r = hopper_answer(tab.time, tab.mass, tab.count, st["until_s"], run)
                 full = batch_rate(tab.time, tab.mass, HOPPER_WINDOW)[0]
                 stops.append(st["until_s"])
                 z.append((r.mass_rate_kg_s - full) / r.mass_rate_stderr_kg_s)

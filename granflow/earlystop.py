@@ -78,6 +78,16 @@ def hopper_meets_target(t: np.ndarray, mass: np.ndarray, count: np.ndarray, unti
     return rel < float(run.target_rel_error or 0.0), rel
 
 
+def hopper_answer(t: np.ndarray, mass: np.ndarray, count: np.ndarray | None, until: float,
+                  run: DischargePhase, pool: bool = True):
+    """Pure: the rate a hopper stopped at the check ``until`` [s] reports (a FlowRateResult):
+    its error pooled over the checks up to it, or with ``pool=False`` the check's own."""
+    from .flowrate import pooled_running_rate
+
+    ends = hopper_checks_until(until, run) if pool else [until]
+    return pooled_running_rate(t, mass, count, ends, run.record_interval)
+
+
 def first_hopper_stop(t: np.ndarray, mass: np.ndarray, count: np.ndarray,
                       run: DischargePhase, pool: bool = True) -> dict[str, Any] | None:
     """Pure: the early stop a whole massflow table calls for (None: it never does). What the

@@ -13,9 +13,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 from dumpgen import DrumScene, SynthFrame, discharge_series, frame_text  # noqa: E402
 
 from granflow.earlystop import (CHECK_ROWS, CONFIRM, EarlyStop, first_drum_stop, first_hopper_stop,  # noqa: E402
-                                hopper_checkpoint, hopper_checks_until)
+                                hopper_answer, hopper_checkpoint)
 from granflow.errors import AnalysisError  # noqa: E402
-from granflow.flowrate import flowrate_from_massflow, onset_window, pooled_running_rate, running_rate  # noqa: E402
+from granflow.flowrate import flowrate_from_massflow, onset_window, running_rate  # noqa: E402
 from granflow.plan import make_plan  # noqa: E402
 from granflow.scene import load_yaml, scene_from_dict  # noqa: E402
 
@@ -167,7 +167,7 @@ def test_cli_until_repeats_the_analysis_of_a_stopped_run(tmp_path: Path, capsys)
                                       "--json"])
     assert args.func(args) == 0
     out = json.loads(capsys.readouterr().out)
-    ref = pooled_running_rate(t, m, n, hopper_checks_until(stop["until_s"], scene.run.discharge), 0.005)
+    ref = hopper_answer(t, m, n, stop["until_s"], scene.run.discharge)
     assert out["mass_rate_kg_s"] == pytest.approx(ref.mass_rate_kg_s, rel=1e-6)  # the table holds 9 digits
     assert out["mass_rate_stderr_kg_s"] == pytest.approx(ref.mass_rate_stderr_kg_s, rel=1e-4)
     assert out["stderr_pooled_over_checks"] == ref.pooled_checks > CONFIRM
@@ -212,12 +212,10 @@ def test_pooled_error_removes_most_of_the_early_stop_selection_on_known_rates() 
     pooled, own = [], []
     for seed in range(400):
         t, m, n = hopper_table(W, 1.15, 0.005, 1.05e-5, rng=np.random.default_rng(seed))
-        if (st := first_hopper_stop(t, m, n, run)) is not None:
-            r = pooled_running_rate(t, m, n, hopper_checks_until(st["until_s"], run), run.record_interval)
-            pooled.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
-        if (st := first_hopper_stop(t, m, n, run, pool=False)) is not None:
-            r = running_rate(t, m, n, st["until_s"], run.record_interval)
-            own.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
+        for pool, z in ((True, pooled), (False, own)):
+            if (st := first_hopper_stop(t, m, n, run, pool=pool)) is not None:
+                r = hopper_answer(t, m, n, st["until_s"], run, pool)
+                z.append((r.mass_rate_kg_s - W) / r.mass_rate_stderr_kg_s)
     sd_pooled, sd_own = np.std(pooled, ddof=1), np.std(own, ddof=1)
     assert len(pooled) >= len(own) > 150
     assert sd_pooled < 1.25 and sd_pooled < 0.92 * sd_own
