@@ -26,7 +26,7 @@ from typing import Any, Callable, Iterator
 ENGINE_PROGRAMS = ("liggghts", "lmp", "mpirun", "mpiexec", "orterun", "orted", "prted", "hydra", "stdbuf")
 
 PR_SET_PDEATHSIG = 1
-_held: list[int] = []  # run-directory lock descriptors held by this process, passed to children
+_held: dict[str, int] = {}  # run directory (real path) -> its lock descriptor, held now, passed to children
 
 
 def _libc() -> Any:
@@ -53,19 +53,25 @@ def _die_with(parent: int) -> Callable[[], None] | None:
 
 
 @contextmanager
-def passed_to_children(fd: int) -> Iterator[None]:
-    """While active, ``fd`` (a lock) is inherited by every child started with :func:`start`."""
-    _held.append(fd)
+def passed_to_children(key: str, fd: int) -> Iterator[None]:
+    """While active, ``fd`` (the lock of the run directory ``key``) is inherited by every
+    child started with :func:`start`, and :func:`holding` says so."""
+    _held[key] = fd
     try:
         yield
     finally:
-        _held.remove(fd)
+        del _held[key]
+
+
+def holding(key: str) -> bool:
+    """Whether this process holds the lock of the run directory ``key`` (real path) right now."""
+    return key in _held
 
 
 def start(cmd: list[str], **kw: Any) -> subprocess.Popen[bytes]:
     """``subprocess.Popen`` in a new session, killed by the kernel when granflow dies, and
     holding the run-directory locks this process holds."""
-    fds = tuple(kw.pop("pass_fds", ())) + tuple(_held)
+    fds = tuple(kw.pop("pass_fds", ())) + tuple(_held.values())
     return subprocess.Popen(cmd, start_new_session=True, preexec_fn=_die_with(os.getpid()), pass_fds=fds, **kw)
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from .errors import RunDirError
-from .processes import engines_in, passed_to_children
+from .processes import engines_in, holding, passed_to_children
 
 MANIFEST = "manifest.json"
 RESULTS = "results.json"
@@ -128,9 +128,6 @@ def verify(run_dir: Path) -> list[str]:
     return problems
 
 
-_ACTIVE: set[str] = set()  # run directories this process holds in a `locked` block right now
-
-
 def _holder(text: str) -> tuple[str, str]:
     """(pid, host) from a lock file's "pid host" ("?" where unreadable; no host in old locks)."""
     parts = text.split()
@@ -175,7 +172,7 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
                 except OSError:
                     holder, host = "?", socket.gethostname()
                 # held for this process, but by no run of it still going: an earlier run's engine is ending
-                ours = holder == str(os.getpid()) and host == socket.gethostname() and key not in _ACTIVE
+                ours = holder == str(os.getpid()) and host == socket.gethostname() and not holding(key)
                 if _alive(holder, host) and not ours:
                     where = "" if host == socket.gethostname() else f" on {host}"
                     raise RunDirError(f"{run_dir}: another granflow process (pid {holder}{where}) is running this "
@@ -192,12 +189,8 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
             time.sleep(0.2)
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()} {socket.gethostname()}".encode())
-        _ACTIVE.add(key)
-        try:
-            with passed_to_children(fd):
-                yield
-        finally:
-            _ACTIVE.discard(key)
+        with passed_to_children(key, fd):
+            yield
     finally:
         os.close(fd)
 
