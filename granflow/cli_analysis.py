@@ -84,16 +84,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sp.set_defaults(func=cmd_repose)
 
 
-def early_stop_checks(path: str, until: float, first: float) -> list[float]:
-    """The discharge times [s] of the early-stop checks up to ``until`` [s] of a massflow
-    table, the first at ``first`` [s], at the table's median row spacing."""
+def stopped_rate(path: str, until: float, first: float, **kw):
+    """The rate a hopper stopped at ``until`` [s] reports from its massflow table, with early-stop
+    checks from ``first`` [s] at the table's median row spacing (:func:`granflow.earlystop.hopper_answer`)."""
     import numpy as np
 
-    from granflow.earlystop import hopper_checks_until
+    from granflow.earlystop import hopper_answer
     from granflow.flowrate import read_massflow
 
-    ri = float(np.median(np.diff(read_massflow(path).time)))
-    return hopper_checks_until(until, DischargePhase(min_duration=first, record_interval=ri))
+    if kw.get("window") is not None:
+        raise AnalysisError("give a window or the time the run was stopped (--until), not both")
+    tab = read_massflow(path)
+    ri = float(np.median(np.diff(tab.time)))
+    run = DischargePhase(min_duration=first, record_interval=ri)
+    return hopper_answer(tab.time, tab.mass, tab.count, until, run, source=tab.source)
 
 
 def cmd_flowrate(args: argparse.Namespace) -> int:
@@ -102,9 +106,8 @@ def cmd_flowrate(args: argparse.Namespace) -> int:
 
     kw = {"window": tuple(args.window)} if args.window else {}
     if len(args.paths) == 1 and is_massflow_table(args.paths[0]):
-        if args.until is not None:
-            kw["pool_ends"] = early_stop_checks(args.paths[0], args.until, args.checks_from)
-        res = flowrate_from_massflow(args.paths[0], until_s=args.until, **kw)
+        res = (flowrate_from_massflow(args.paths[0], **kw) if args.until is None
+               else stopped_rate(args.paths[0], args.until, args.checks_from, **kw))
         kind = "massflow table"
     else:
         if args.until is not None:

@@ -78,14 +78,16 @@ def hopper_meets_target(t: np.ndarray, mass: np.ndarray, count: np.ndarray, unti
     return rel < float(run.target_rel_error or 0.0), rel
 
 
-def hopper_answer(t: np.ndarray, mass: np.ndarray, count: np.ndarray | None, until: float,
-                  run: DischargePhase, pool: bool = True):
-    """Pure: the rate a hopper stopped at the check ``until`` [s] reports (a FlowRateResult):
-    its error pooled over the checks up to it, or with ``pool=False`` the check's own."""
+def hopper_answer(t: np.ndarray, mass: np.ndarray | None, count: np.ndarray | None, until: float,
+                  run: DischargePhase, pool: bool = True, **kw):
+    """Pure: the rate a hopper stopped at ``until`` [s] reports (a FlowRateResult): the rows
+    up to it, with the error pooled over the early-stop checks before it and ``until`` itself,
+    or with ``pool=False`` its own. ``kw`` go to :func:`~granflow.flowrate.running_rate`."""
     from .flowrate import pooled_running_rate
 
-    ends = hopper_checks_until(until, run) if pool else [until]
-    return pooled_running_rate(t, mass, count, ends, run.record_interval)
+    half = 0.5 * run.record_interval
+    earlier = [c for c in hopper_checks_until(until, run) if c < until - half] if pool else []
+    return pooled_running_rate(t, mass, count, earlier + [until], run.record_interval, **kw)
 
 
 def first_hopper_stop(t: np.ndarray, mass: np.ndarray, count: np.ndarray,

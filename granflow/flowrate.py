@@ -416,23 +416,24 @@ def pooled_running_rate(t: np.ndarray, mass: np.ndarray | None, count: np.ndarra
     last = rate_to(ends[-1])
     if last is None:
         raise AnalysisError(f"the discharge up to {ends[-1]:.3g} s has no steady rate to measure yet")
-    dm, dn = [], []
-    for e in ends[:-1]:
-        r = rate_to(e)
-        if r is not None:
-            tw = r.window_s[1] - r.window_s[0]
-            dm.append(None if r.mass_rate_stderr_kg_s is None else r.mass_rate_stderr_kg_s ** 2 * tw)
-            dn.append(None if r.number_rate_stderr_per_s is None else r.number_rate_stderr_per_s ** 2 * tw)
+    earlier = [r for r in map(rate_to, ends[:-1]) if r is not None]
     tw = last.window_s[1] - last.window_s[0]
 
-    def pooled(own: float | None, earlier: list[float | None]) -> float | None:
-        if own is None:
+    def pooled(stderr_of) -> float | None:
+        if stderr_of(last) is None:
             return None
-        d = [own ** 2 * tw] + [x for x in earlier if x is not None]
+        d = [x for x in (_variance_time(stderr_of(r), r) for r in [last] + earlier) if x is not None]
         return math.sqrt(sum(d) / len(d) / tw)
 
-    return replace(last, mass_rate_stderr_kg_s=pooled(last.mass_rate_stderr_kg_s, dm),
-                   number_rate_stderr_per_s=pooled(last.number_rate_stderr_per_s, dn), pooled_checks=1 + len(dm))
+    return replace(last, mass_rate_stderr_kg_s=pooled(lambda r: r.mass_rate_stderr_kg_s),
+                   number_rate_stderr_per_s=pooled(lambda r: r.number_rate_stderr_per_s),
+                   pooled_checks=1 + len(earlier))
+
+
+def _variance_time(stderr: float | None, res: FlowRateResult) -> float | None:
+    """Pure: a rate's batch-means variance times its window length, stderr^2 T_w
+    [(unit/s)^2 s], or None where it has no standard error."""
+    return None if stderr is None else stderr ** 2 * (res.window_s[1] - res.window_s[0])
 
 
 def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarray:
@@ -442,21 +443,17 @@ def rows_until(t: np.ndarray, until: float, record_interval: float) -> np.ndarra
 
 
 def flowrate_from_massflow(path: PathLike, *, until_s: float | None = None, record_interval: float | None = None,
-                           pool_ends: Sequence[float] | None = None, **kw) -> FlowRateResult:
+                           **kw) -> FlowRateResult:
     """Steady discharge rate from a ``massflow.txt`` table; keywords as :func:`discharge_rate`.
-    ``until_s``: a run stopped early at that discharge time [s]: only the rows up to it
-    (within half a ``record_interval`` [s], by default the table's median row spacing),
-    from the flow's onset (:func:`running_rate`); with ``pool_ends`` [s] (the early-stop
-    checks up to ``until_s``) its errors are pooled over them (:func:`pooled_running_rate`)."""
+    ``until_s``: only the rows up to that discharge time [s] (within half a ``record_interval``
+    [s], by default the table's median row spacing), from the flow's onset (:func:`running_rate`).
+    A run stopped early reports its error pooled over its checks:
+    :func:`granflow.earlystop.hopper_answer`."""
     tab = read_massflow(path)
     if until_s is not None:
         if kw.get("window") is not None:
             raise AnalysisError("give a window or the time the run was stopped (until), not both")
         ri = float(np.median(np.diff(tab.time))) if record_interval is None else record_interval
-        if pool_ends is not None:
-            ends = [e for e in pool_ends if e < until_s - 0.5 * ri] + [until_s]
-            res = pooled_running_rate(tab.time, tab.mass, tab.count, ends, ri, **kw)
-            return replace(res, source=tab.source)
         return running_rate(tab.time, tab.mass, tab.count, until_s, ri, source=tab.source, **kw)
     return discharge_rate(tab.time, tab.mass, tab.count, source=tab.source, **kw)
 

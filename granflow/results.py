@@ -36,17 +36,19 @@ def analyse(scene: Scene, plan: Plan, run_dir: Path, early_stop: dict | None = N
 
 def _hopper(scene: Scene, plan: Plan, run_dir: Path, until_s: float | None = None) -> dict[str, Any]:
     from .dumps import read_frames
-    from .earlystop import hopper_checks_until
-    from .flowrate import auto_bulk_density, flowrate_from_massflow
+    from .earlystop import hopper_answer
+    from .flowrate import auto_bulk_density, flowrate_from_massflow, read_massflow
 
     geo = scene.geometry
     frame = next(iter(read_frames(run_dir / "settled.dump")))
     bulk = auto_bulk_density(frame, axis_center=(0.0, 0.0), silo_radius=geo.silo_diameter / 2,
                              density=scene.material.density, z_floor=geo.cone_height)
-    checks = None if until_s is None else hopper_checks_until(until_s, scene.run.discharge)
-    rate = flowrate_from_massflow(run_dir / "massflow.txt", bulk_density_kg_m3=bulk.bulk_density_kg_m3,
-                                  until_s=until_s, record_interval=scene.run.discharge.record_interval,
-                                  pool_ends=checks)
+    if until_s is None:
+        rate = flowrate_from_massflow(run_dir / "massflow.txt", bulk_density_kg_m3=bulk.bulk_density_kg_m3)
+    else:
+        tab = read_massflow(run_dir / "massflow.txt")
+        rate = hopper_answer(tab.time, tab.mass, tab.count, until_s, scene.run.discharge,
+                             bulk_density_kg_m3=bulk.bulk_density_kg_m3, source=tab.source)
     out = rate.to_dict()
     out["analysed_until_s"] = until_s  # None: the whole discharge
     out.update({
