@@ -10,7 +10,7 @@ import warnings
 from pathlib import Path
 
 from . import __version__
-from .errors import GranflowError
+from .errors import GranflowError, RunDirError
 
 EPILOG = """\
 Units are SI throughout (m, kg, s, Pa). A scene is a YAML file (see inputs/ and the README).
@@ -111,6 +111,28 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 1 if bad else 0
 
 
+def cmd_clean(args: argparse.Namespace) -> int:
+    import shutil
+
+    from . import rundir
+
+    total = 0
+    for out in map(Path, args.out):
+        if not out.is_dir():
+            raise RunDirError(f"{out} is not a folder of run directories")
+        for p in rundir.superseded_attempts(out):
+            size = rundir.tree_bytes(p)
+            total += size
+            print(f"{'removed' if args.yes else 'would remove'} {p} ({size / 2**20:.1f} MiB)")
+            if args.yes:
+                shutil.rmtree(p)
+    if not total:
+        print("nothing to remove: no superseded attempts")
+    elif not args.yes:
+        print(f"{total / 2**20:.1f} MiB in all; nothing removed yet: run again with --yes to remove them")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="granflow",
@@ -156,6 +178,16 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("runs", nargs="+", help="run directories")
     sp.set_defaults(func=cmd_verify)
 
+    sp = sub.add_parser("clean", help="list, or with --yes remove, the superseded attempts kept under run folders",
+                        description="List the attempts granflow kept under OUT/superseded/ (interrupted runs "
+                                    "whose checkpoints a later granflow could not resume) with their sizes; "
+                                    "with --yes, remove them. Run directories themselves, complete or not, "
+                                    "are never touched.")
+    sp.add_argument("out", nargs="*", default=["runs"],
+                    help="folders searched for superseded/ folders, below them too (default: runs)")
+    sp.add_argument("--yes", action="store_true", help="remove them (without it nothing is removed)")
+    sp.set_defaults(func=cmd_clean)
+
     for mod in ("cli_analysis", "sweep", "report"):
         try:
             m = __import__(f"granflow.{mod}", fromlist=["register"])
@@ -190,7 +222,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"granflow: error: {_one_line(str(e))}", file=sys.stderr)
             return 1
         except KeyboardInterrupt:
-            print("granflow: interrupted; finished results are kept, the unfinished run will be redone",
+            print("granflow: interrupted; finished results are kept, and the same command resumes "
+                  "the unfinished run from its last checkpoint",
                   file=sys.stderr)
             return 130
         except (OSError, ValueError) as e:

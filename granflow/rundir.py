@@ -229,6 +229,25 @@ def set_aside(run_dir: Path) -> Path:
     return dest
 
 
+def tree_bytes(path: Path) -> int:
+    """Bytes held by the files below ``path`` (links not followed)."""
+    return sum(p.lstat().st_size for p in path.rglob("*") if p.is_file() and not p.is_symlink())
+
+
+def superseded_attempts(out: Path) -> list[Path]:
+    """The attempts :func:`set_aside` kept in ``superseded/`` folders at or below ``out``
+    (a run folder, a sweep's or a benchmark's), sorted by path."""
+    found: list[Path] = []
+    for top, dirs, _ in os.walk(out):
+        if SUPERSEDED in dirs:
+            folder = Path(top) / SUPERSEDED
+            found += [p for p in folder.iterdir() if p.is_dir() and not p.is_symlink()]
+        # a run directory holds no superseded folder; do not walk into dumps and attempts
+        dirs[:] = [d for d in dirs if d != SUPERSEDED and not (Path(top) / d / MANIFEST).exists()
+                   and d not in ("dump", "restart", "meshes")]
+    return sorted(found)
+
+
 def clear_incomplete(run_dir: Path) -> None:
     """Remove what an interrupted or failed run left, keeping the lock file."""
     for p in run_dir.iterdir():
