@@ -22,7 +22,12 @@ LIGGGHTS = shutil.which("liggghts")
 pytestmark = pytest.mark.skipif(LIGGGHTS is None, reason="LIGGGHTS not installed (apt-get install liggghts)")
 
 RADIUS, DENSITY = 0.0015, 2500.0
-DECK = f"""\
+
+
+def box_deck(poisson: float, restitution: float) -> str:
+    """The start of a hand-written LIGGGHTS deck (not rendered by granflow): a 4 x 4 x 8 cm
+    simulation box without walls, 5 MPa beads, 20 us steps, gravity along -z."""
+    return f"""\
 atom_style granular
 atom_modify map array
 boundary f f f
@@ -34,13 +39,17 @@ create_box 1 reg
 neighbor 0.001 bin
 neigh_modify delay 0
 fix m1 all property/global youngsModulus peratomtype 5.e6
-fix m2 all property/global poissonsRatio peratomtype 0.45
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
+fix m2 all property/global poissonsRatio peratomtype {poisson}
+fix m3 all property/global coefficientRestitution peratomtypepair 1 {restitution}
 fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
 pair_style gran model hertz tangential history
 pair_coeff * *
 timestep 0.00002
 fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+"""
+
+
+DECK = box_deck(0.45, 0.5) + f"""\
 fix w1 all wall/gran model hertz tangential history primitive type 1 zplane 0.0
 fix w2 all wall/gran model hertz tangential history primitive type 1 xplane -0.02
 fix w3 all wall/gran model hertz tangential history primitive type 1 xplane 0.02
@@ -207,25 +216,7 @@ def test_repose_on_a_real_settled_bed_follows_the_gravity_direction(bed_dir):
         assert own["half_packing", theta] == pytest.approx(own["percentile", theta], abs=1.0)
 
 
-FLOW_DECK = """\
-atom_style granular
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-region reg block -0.02 0.02 -0.02 0.02 0.0 0.08 units box
-create_box 1 reg
-neighbor 0.001 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5.e6
-fix m2 all property/global poissonsRatio peratomtype 0.3
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.3
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 0.00002
-fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+FLOW_DECK = box_deck(0.3, 0.3) + """\
 fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant 2500 radius constant 0.001
 fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0
 region src block -0.015 0.015 -0.015 0.015 0.06 0.075 units box
