@@ -176,7 +176,7 @@ def deck_context(scene: Scene, plan: Plan | None = None, mesh_files: dict[str, s
             "early_stop": scene.run.rotate.target_stderr_deg is not None,
         })
     if scene.engine == "lammps":
-        from .engines.lammps import lammps_context  # LAMMPS-only derived springs and regions
+        from .engines.lammps_deck import lammps_context  # LAMMPS-only derived springs and regions
 
         ctx.update(lammps_context(scene, plan))
     return ctx

@@ -170,7 +170,7 @@ def test_wrong_atom_count_in_middle_frame_names_line(tmp_path):
     lines[k + 1] = "10\n"
     p = tmp_path / "bad"
     p.write_text("".join(lines))
-    with pytest.raises(DumpError, match=rf"bad:\d+: timestep 1000: NUMBER OF ATOMS says 10"):
+    with pytest.raises(DumpError, match=r"bad:\d+: timestep 1000: NUMBER OF ATOMS says 10"):
         DumpSeries(p)
 
 

@@ -2,7 +2,7 @@
 
 Regenerate the golden files after an intended change with GRANFLOW_UPDATE_GOLDEN=1.
 The LAMMPS decks are rendered from granflow.deck's context merged with
-granflow.engines.lammps.lammps_context, as the pipeline does for ``engine: lammps``.
+granflow.engines.lammps_deck.lammps_context, as the pipeline does for ``engine: lammps``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ import pytest
 from granflow.deck import deck_context, render_deck
 from granflow.dumps import read_frames
 from granflow.earlystop import write_control
-from granflow.engines.lammps import Sample, find_lammps, lammps_context, run_deck, split_commands
+from granflow.engines.lammps import Sample, find_lammps, run_deck, split_commands
+from granflow.engines.lammps_deck import lammps_context
 from granflow.errors import BlowUpError, EngineError, EngineNotFound
 from granflow.plan import make_plan
 from granflow.scene import load_yaml, scene_from_dict
