@@ -111,6 +111,29 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 1 if bad else 0
 
 
+def cmd_status(args: argparse.Namespace) -> int:
+    from collections import Counter
+
+    from .runstatus import run_dirs, status_of
+
+    found = []
+    for out in map(Path, args.out):
+        if not out.is_dir():
+            raise RunDirError(f"{out} is not a folder of run directories")
+        found += [status_of(d) for d in run_dirs(out)]
+    if args.json:
+        json.dump([{"run_dir": str(s.run_dir), "state": s.state, "detail": s.detail} for s in found], sys.stdout,
+                  indent=2)
+        print()
+        return 0
+    for s in found:
+        if args.all or s.state != "complete":
+            print(f"{s.state:12s} {s.run_dir}  {s.detail}".rstrip())
+    counts = Counter(s.state for s in found)
+    print(", ".join(f"{n} {state}" for state, n in sorted(counts.items())) or "no run directories")
+    return 0
+
+
 def cmd_clean(args: argparse.Namespace) -> int:
     import shutil
 
@@ -177,6 +200,18 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("verify", help="check run directories: complete, and outputs unchanged since the run")
     sp.add_argument("runs", nargs="+", help="run directories")
     sp.set_defaults(func=cmd_verify)
+
+    sp = sub.add_parser("status", help="where the run directories below a folder stand: running (phase, progress, "
+                                       "time left), interrupted, failed, complete",
+                        description="List the run directories at or below OUT that are not complete: running "
+                                    "ones with their phase, how far into it (simulated seconds), roughly how "
+                                    "long the rest takes at the speed of their last finished chunk, and who "
+                                    "runs them; interrupted ones with the checkpoint a re-run resumes from; "
+                                    "failed ones with why. Nothing is started or changed.")
+    sp.add_argument("out", nargs="*", default=["runs"], help="folders searched for run directories (default: runs)")
+    sp.add_argument("--all", action="store_true", help="list complete runs too, with their answers")
+    sp.add_argument("--json", action="store_true", help="print every run directory's state as JSON")
+    sp.set_defaults(func=cmd_status)
 
     sp = sub.add_parser("clean", help="list, or with --yes remove, the superseded attempts kept under run folders",
                         description="List the attempts granflow kept under OUT/superseded/ (interrupted runs "

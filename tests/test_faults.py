@@ -19,6 +19,7 @@ from granflow import processes, rundir
 from granflow.errors import RunDirError
 from granflow.flowrate import read_massflow
 from granflow.pipeline import run_dir_for, run_scene
+from granflow.runstatus import status_of
 from granflow.plan import make_plan, spinup_split
 from granflow.scene import load_scene, load_yaml, scene_from_dict
 
@@ -83,10 +84,20 @@ def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_p
     scene_file = SCENES / "tiny_hopper.yaml"
     out = tmp_path / "runs"
     d = run_dir_for(load_scene(scene_file), out)
-    err = kill_engine_at(start_run(scene_file, out), d, "GRANFLOW RESTART discharge")
+    proc = start_run(scene_file, out)
+    wait_for_line(d, "GRANFLOW RESTART discharge", proc)
+    now = status_of(d)  # `granflow status` while it runs: the phase, how far, who
+    assert now.state == "running" and now.detail.startswith("discharge ") and f"of {load_scene(scene_file).run.discharge.duration:.3g} s (at most)" in now.detail
+    assert now.detail.split()[1] != "0" and f"pid {proc.pid}" in now.detail
+    kill_engine(proc)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1 and not rundir.is_complete(d)
     assert "killed by signal SIGKILL" in err
     assert json.loads((d / "failed.json").read_text())["exit_status"] == -9
+    then = status_of(d)
+    assert then.state == "failed" and "SIGKILL" in then.detail and "resumes from its discharge checkpoint" in then.detail
     r = run_scene(load_scene(scene_file), out, progress=False)
+    assert status_of(d).detail.startswith(f"W = {1e3 * r.results['mass_rate_kg_s']:.4g} +/- ")
     assert not r.reused and r.manifest["resumed_from"][0]["phase"] == "discharge"
     assert (d / "log.part001.liggghts").exists()  # the interrupted attempt's log is kept
     assert (d / "stdout.part001.txt").stat().st_size > 0  # and its screen output

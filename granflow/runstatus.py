@@ -1,0 +1,176 @@
+"""Where each run directory below a folder stands: complete (with its answer), running (who
+holds it, its phase, how far it is and how long it has left), interrupted (the checkpoint a
+re-run resumes from) or failed (why). Read-only: nothing is started, changed or kept locked.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import rundir
+from .engines.logwatch import LogFollower, LogState
+from .errors import GranflowError
+
+#: Folders inside a run directory, or beside run directories, that hold none.
+_NOT_RUNS = {rundir.SUPERSEDED, "dump", "restart", "meshes"}
+_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps")
+_LOG = {"liggghts": "log.liggghts", "lammps": "log.lammps"}
+
+
+@dataclass
+class RunStatus:
+    run_dir: Path
+    state: str  # complete | running | interrupted | failed | not started
+    detail: str
+
+
+def run_dirs(out: Path) -> list[Path]:
+    """Run directories (those holding a ``scene.json``) at or below ``out``, sorted by path."""
+    found: list[Path] = []
+    for top, dirs, _ in os.walk(out):
+        here = Path(top)
+        if (here / rundir.SCENE_JSON).exists():
+            found.append(here)
+            dirs[:] = []
+            continue
+        dirs[:] = [d for d in dirs if d not in _NOT_RUNS]
+    return sorted(found)
+
+
+def holder(run_dir: Path) -> str | None:
+    """``"pid host"`` of the granflow process running ``run_dir`` (it holds the lock), else None."""
+    lock = run_dir / rundir.LOCK
+    if not lock.exists():
+        return None
+    fd = os.open(lock, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return lock.read_text().strip() or "?"
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
+def _attempt_state(run_dir: Path, log_name: str) -> tuple[LogState, dict[str, str], list[tuple[float, int]]]:
+    """The current attempt's log state (or its screen's, where that is further on: an engine
+    buffering its log), the phase marks of all attempts, and the current attempt's finished
+    ``run`` commands as (loop wall time [s], steps), from the newest attempt that has any."""
+    stem, ext = log_name.split(".", 1)
+    marks: dict[str, str] = {}
+    for part in sorted(run_dir.glob(f"{stem}.part*.{ext}")):
+        marks.update(LogFollower(part).poll().marks)
+    cur = LogFollower(run_dir / log_name).poll()
+    screen = run_dir / "stdout.txt"
+    if screen.exists():
+        sc = LogFollower(screen).poll()
+        if sc.step > cur.step:
+            cur = sc
+    marks.update(cur.marks)
+    loops: list[tuple[float, int]] = []
+    parts = sorted(run_dir.glob(f"{stem}.part*.{ext}"), reverse=True)
+    for p in [run_dir / log_name, screen] + parts:  # the newest attempt that finished a run command
+        if p.exists():
+            loops = [(float(m.group(1)), int(m.group(3)))
+                     for line in p.read_text(errors="replace").splitlines() if (m := _LOOP.match(line))]
+            if loops:
+                break
+    return cur, marks, loops
+
+
+def _duration(seconds: float) -> str:
+    m = int(round(seconds / 60))
+    return f"{m // 60} h {m % 60:02d} min" if m >= 60 else f"{max(m, 1)} min"
+
+
+def progress(scene, plan, st: LogState, marks: dict[str, str],
+             loops: list[tuple[float, int]]) -> str:
+    """Pure: the phase a run is in, how far into its measured phase [s of simulated time] and,
+    from its last finished ``run`` command's speed, about how long the rest takes."""
+    from .scene import Hopper
+
+    phase = st.phase or "starting"
+    dt = plan.dt
+    left: int | None = None
+    where = f"{phase}, step {st.step}"
+
+    def since(mark: str) -> int | None:
+        return st.step - int(marks[mark]) if mark in marks else None
+
+    if isinstance(scene.geometry, Hopper):
+        done = since("discharge_start") if phase == "discharge" else None
+        if done is not None:
+            total = round(scene.run.discharge.duration / dt)
+            where = f"discharge {done * dt:.3g} of {scene.run.discharge.duration:.3g} s (at most)"
+            left = max(total - done, 0)
+    elif phase in ("rotate", "spinup", "measure"):
+        if phase == "measure" and (done := since("measure_start")) is not None:
+            where = f"measuring {done * dt:.3g} of {plan.rotate_steps * dt:.3g} s"
+            left = max(plan.rotate_steps - done, 0)
+        elif (done := since("spinup_start")) is not None:
+            where = f"spin-up {done * dt:.3g} of {plan.spinup_steps * dt:.3g} s"
+            left = max(plan.spinup_steps - done, 0) + plan.rotate_steps
+    if left is not None and loops:
+        wall, steps = loops[-1]
+        if steps > 0 and wall > 0:
+            rate = steps / wall
+            where += f"; about {_duration(left / rate)} left at {rate:.3g} steps/s"
+    return where
+
+
+def _answer(results: dict) -> str:
+    if results.get("kind") == "hopper" and results.get("mass_rate_kg_s") is not None:
+        err = results.get("mass_rate_stderr_kg_s")
+        return f"W = {1e3 * results['mass_rate_kg_s']:.4g}" + (f" +/- {1e3 * err:.2g}" if err else "") + " g/s"
+    if results.get("angle_deg") is not None:
+        err = results.get("angle_stderr_deg")
+        return f"angle = {results['angle_deg']:.4g}" + (f" +/- {err:.2g}" if err else "") + " deg"
+    return "complete"
+
+
+def status_of(run_dir: Path) -> RunStatus:
+    """Where one run directory stands (see the module docstring)."""
+    from .plan import make_plan
+    from .resume import find_checkpoint
+    from .scene import load_scene
+
+    man = rundir.read_manifest(run_dir)
+    if man is not None and man.get("status") == "complete":
+        stop = man.get("early_stop") or {}
+        extra = f" (stopped early: {stop['reason']})" if stop.get("reason") else ""
+        return RunStatus(run_dir, "complete", _answer(man.get("results") or {}) + extra)
+    try:
+        scene = load_scene(run_dir / "scene.yaml")
+    except (OSError, GranflowError) as err:
+        return RunStatus(run_dir, "unreadable", f"scene.yaml: {err}")
+    log_name = _LOG[scene.engine]
+    who = holder(run_dir)
+    if who is not None:
+        st, marks, loops = _attempt_state(run_dir, log_name)
+        pid, _, host = who.partition(" ")
+        detail = f"{progress(scene, make_plan(scene), st, marks, loops)}; pid {pid}" + (f" on {host}" if host else "")
+        outputs = [p.stat().st_mtime for p in (run_dir / log_name, run_dir / "stdout.txt") if p.exists()]
+        if outputs and (age := time.time() - max(outputs)) >= 300:
+            detail += f"; nothing written for {_duration(age)}"
+        return RunStatus(run_dir, "running", detail)
+    ck = find_checkpoint(run_dir, log_name)
+    again = f"resumes from its {ck.label} checkpoint (step {ck.step}) when run again" if ck else ""
+    if (run_dir / rundir.FAILED).exists():
+        try:
+            why = json.loads((run_dir / rundir.FAILED).read_text()).get("error", "?")
+        except (OSError, ValueError):
+            why = "?"
+        return RunStatus(run_dir, "failed", f"{why}; {again}" if again else why)
+    if again:
+        return RunStatus(run_dir, "interrupted", again)
+    if (run_dir / log_name).exists():
+        return RunStatus(run_dir, "interrupted", "no checkpoint yet: runs again from the start")
+    return RunStatus(run_dir, "not started", "")

@@ -1,0 +1,75 @@
+"""`granflow status`: where run directories stand, read without touching them. The states
+of a real run (running, killed, resumed, complete) are checked in test_faults.py; here the
+progress arithmetic, the lock probe and the search for run directories."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from granflow import rundir
+from granflow.engines.logwatch import LogState
+from granflow.plan import make_plan
+from granflow.runstatus import holder, progress, run_dirs
+from granflow.scene import load_scene
+
+SCENES = Path(__file__).resolve().parent / "scenes"
+
+
+def test_drum_progress_counts_spin_up_then_measurement_and_the_time_left():
+    scene = load_scene(SCENES / "tiny_tumbler.yaml")
+    plan = make_plan(scene)
+    start = 1000
+    spun = plan.spinup_steps // 4
+    st = LogState(step=start + spun, phase="rotate")
+    # the last finished run command did 2000 steps in 4 s: 500 steps/s
+    out = progress(scene, plan, st, {"spinup_start": str(start)}, [(1.0, 10), (4.0, 2000)])
+    assert out.startswith(f"spin-up {spun * plan.dt:.3g} of {plan.spinup_steps * plan.dt:.3g} s")
+    left_s = (plan.spinup_steps - spun + plan.rotate_steps) / 500.0
+    minutes = round(left_s / 60)
+    assert (f"about {minutes // 60} h {minutes % 60:02d} min left" if minutes >= 60
+            else f"about {max(minutes, 1)} min left") in out and "500 steps/s" in out
+    m0 = start + plan.spinup_steps
+    st = LogState(step=m0 + plan.rotate_steps // 2, phase="measure")
+    out = progress(scene, plan, st, {"spinup_start": str(start), "measure_start": str(m0)}, [])
+    assert out == f"measuring {plan.rotate_steps // 2 * plan.dt:.3g} of {plan.rotate_steps * plan.dt:.3g} s"
+    # before the rotation, only the phase and the step: fill and settle end on a criterion
+    assert progress(scene, plan, LogState(step=42, phase="settle"), {}, [(4.0, 2000)]) == "settle, step 42"
+
+
+def test_hopper_progress_is_in_seconds_of_discharge_at_most_the_scene_duration():
+    scene = load_scene(SCENES / "tiny_hopper.yaml")
+    plan = make_plan(scene)
+    n = round(0.25 / plan.dt)
+    out = progress(scene, plan, LogState(step=500 + n, phase="discharge"), {"discharge_start": "500"}, [])
+    assert out == f"discharge 0.25 of {scene.run.discharge.duration:.3g} s (at most)"
+
+
+def test_holder_sees_a_held_lock_and_leaves_a_free_one_free(tmp_path: Path):
+    d = tmp_path / "hopper-x"
+    assert holder(d) is None  # no lock file
+    with rundir.locked(d):
+        who = holder(d)
+        assert who is not None and who.split()[0] == str(__import__("os").getpid())
+    assert holder(d) is None
+    with rundir.locked(d):  # the probe did not keep it
+        pass
+
+
+def test_run_dirs_are_found_below_the_folder_but_not_inside_attempts_kept_aside(tmp_path: Path):
+    for p in ("a/hopper-1", "a/b/tumbler-2", rundir.SUPERSEDED + "/hopper-3-x", "a/hopper-1/dump/deep"):
+        (tmp_path / p).mkdir(parents=True)
+    for p in ("a/hopper-1", "a/b/tumbler-2", rundir.SUPERSEDED + "/hopper-3-x", "a/hopper-1/dump/deep"):
+        (tmp_path / p / rundir.SCENE_JSON).write_text("{}")
+    assert run_dirs(tmp_path) == [tmp_path / "a/b/tumbler-2", tmp_path / "a/hopper-1"]
+
+
+@pytest.mark.parametrize("args", [["status", "{tmp}"], ["status", "{tmp}", "--all", "--json"]])
+def test_cli_status_of_an_empty_folder(tmp_path: Path, capsys, args):
+    from granflow.cli import main
+
+    assert main([a.format(tmp=tmp_path) for a in args]) == 0
+    out = capsys.readouterr().out
+    assert ("no run directories" in out) if "--json" not in args else out.strip() == "[]"
+    assert main(["status", str(tmp_path / "missing")]) == 1
