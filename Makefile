@@ -10,7 +10,7 @@ NP    ?= 1
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
-.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-stiff bench-size bench-early bench-reader stability clean help
+.PHONY: setup demo test hopper tumbler report crosscheck bench bench-quick bench-stiff bench-size bench-early bench-reader stability status clean help
 
 help:   ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
@@ -60,6 +60,9 @@ bench-early: setup ## how honest an early-stopped hopper's error bar is: known-r
 bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis
 	$(PY) benchmarks/bench_dump_reader.py --size-mb 200
+
+status: setup ## where every run under $(RUNS) stands: running (phase, progress, time left), interrupted, failed
+	$(PY) -m granflow status $(RUNS)
 
 clean: ## remove run directories and the mesh cache (keeps .venv)
 	rm -rf $(RUNS) meshes/cache
