@@ -168,6 +168,8 @@ def status_of(run_dir: Path) -> RunStatus:
             why = json.loads((run_dir / rundir.FAILED).read_text()).get("error", "?")
         except (OSError, ValueError):
             why = "?"
+        if (run_dir / "engine.json").exists():  # the analysis failed, not the engine
+            again = "the engine had finished: a re-run analyses its output again"
         return RunStatus(run_dir, "failed", f"{why}; {again}" if again else why)
     if again:
         return RunStatus(run_dir, "interrupted", again)

@@ -206,6 +206,11 @@ def test_failed_analysis_is_redone_without_running_the_engine_again(tmp_path):
     run_dir = run_dir_for(scene, tmp_path)
     assert (run_dir / "engine.json").exists() and (run_dir / rundir.FAILED).exists()
     assert not rundir.is_complete(run_dir)
+    from granflow.runstatus import status_of
+
+    st = status_of(run_dir)  # what `granflow status` tells the user
+    assert st.state == "failed" and st.detail.startswith(str(first.value).splitlines()[0])
+    assert st.detail.endswith("a re-run analyses its output again")
     log = run_dir / "log.liggghts"
     before = _mtime(log)
     with pytest.raises(GranflowError) as second:
