@@ -94,7 +94,8 @@ def _duration(seconds: float) -> str:
 def progress(scene, plan, st: LogState, marks: dict[str, str],
              loops: list[tuple[float, int]]) -> str:
     """Pure: the phase a run is in, how far into its measured phase [s of simulated time] and,
-    from its last finished ``run`` command's speed, about how long the rest takes."""
+    from the speed of its last long finished ``run`` command (``loops``: (wall s, steps)),
+    about how long the rest takes."""
     from .scene import Hopper
 
     phase = st.phase or "starting"
@@ -119,7 +120,9 @@ def progress(scene, plan, st: LogState, marks: dict[str, str],
             where = f"spin-up {done * dt:.3g} of {plan.spinup_steps * dt:.3g} s"
             left = max(plan.spinup_steps - done, 0) + plan.rotate_steps
     if left is not None and loops:
-        wall, steps = loops[-1]
+        # the last long run command: a resume's first, short one is mostly start-up
+        longest = max(n for _, n in loops)
+        wall, steps = next((w, n) for w, n in reversed(loops) if n >= 0.5 * longest)
         if steps > 0 and wall > 0:
             rate = steps / wall
             where += f"; about {_duration(left / rate)} left at {rate:.3g} steps/s"

@@ -23,8 +23,8 @@ def test_drum_progress_counts_spin_up_then_measurement_and_the_time_left():
     start = 1000
     spun = plan.spinup_steps // 4
     st = LogState(step=start + spun, phase="rotate")
-    # the last finished run command did 2000 steps in 4 s: 500 steps/s
-    out = progress(scene, plan, st, {"spinup_start": str(start)}, [(1.0, 10), (4.0, 2000)])
+    # the last long run command did 2000 steps in 4 s: 500 steps/s (not the short one after it)
+    out = progress(scene, plan, st, {"spinup_start": str(start)}, [(1.0, 10), (4.0, 2000), (0.5, 20)])
     assert out.startswith(f"spin-up {spun * plan.dt:.3g} of {plan.spinup_steps * plan.dt:.3g} s")
     left_s = (plan.spinup_steps - spun + plan.rotate_steps) / 500.0
     minutes = round(left_s / 60)
