@@ -134,7 +134,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_clean(args: argparse.Namespace) -> int:
+def cmd_prune(args: argparse.Namespace) -> int:
     import shutil
 
     from . import rundir
@@ -213,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print every run directory's state as JSON")
     sp.set_defaults(func=cmd_status)
 
-    sp = sub.add_parser("clean", help="list, or with --yes remove, the superseded attempts kept under run folders",
+    sp = sub.add_parser("prune", help="list, or with --yes remove, the superseded attempts kept under run folders",
                         description="List the attempts granflow kept under OUT/superseded/ (interrupted runs "
                                     "whose checkpoints a later granflow could not resume) with their sizes; "
                                     "with --yes, remove them. Run directories themselves, complete or not, "
@@ -221,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("out", nargs="*", default=["runs"],
                     help="folders searched for superseded/ folders, below them too (default: runs)")
     sp.add_argument("--yes", action="store_true", help="remove them (without it nothing is removed)")
-    sp.set_defaults(func=cmd_clean)
+    sp.set_defaults(func=cmd_prune)
 
     for mod in ("cli_analysis", "sweep", "report"):
         try:

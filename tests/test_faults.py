@@ -305,16 +305,16 @@ def test_a_deck_changed_only_in_its_output_resumes_and_any_other_change_keeps_th
             assert len(kept) == 1 and kept[0].name.startswith(d.name + "-")
             assert list((kept[0] / "restart").glob("discharge.*.bin")) and (kept[0] / "log.liggghts").exists()
             assert (kept[0] / "in.liggghts").read_text() == edit(old)
-            # `granflow clean` finds it below the folder it is given, and removes it only when told
+            # `granflow prune` finds it below the folder it is given, and removes it only when told
             from granflow.cli import main
 
             capsys.readouterr()
-            assert main(["clean", str(tmp_path)]) == 0
+            assert main(["prune", str(tmp_path)]) == 0
             said = capsys.readouterr().out
             assert f"would remove {kept[0]}" in said and "--yes" in said and kept[0].is_dir()
-            assert main(["clean", str(tmp_path), "--yes"]) == 0
+            assert main(["prune", str(tmp_path), "--yes"]) == 0
             assert not kept[0].exists() and f"removed {kept[0]}" in capsys.readouterr().out
-            assert main(["clean", str(tmp_path)]) == 0 and "nothing to remove" in capsys.readouterr().out
+            assert main(["prune", str(tmp_path)]) == 0 and "nothing to remove" in capsys.readouterr().out
         assert rundir.verify(d) == []
 
 
