@@ -151,15 +151,21 @@ LOOP = re.compile(r"^Loop time of ([\d.eE+-]+) on (\d+) procs? for (\d+) steps w
 
 
 def loop_lines(run_dir: Path) -> Iterator[tuple[float, int, int, int, str]]:
-    """(seconds, procs, steps, atoms, phase) of every engine "Loop time" line in a run's logs."""
+    """(seconds, procs, steps, atoms, phase) of every engine "Loop time" line in a run's logs
+    (a resumed run's earlier attempts' too)."""
     for log in sorted(run_dir.glob("log.*")):
-        phase = ""
-        for line in log.read_text(errors="replace").splitlines():
-            if line.startswith("GRANFLOW PHASE "):
-                phase = line.split()[2]
-            m = LOOP.match(line)
-            if m:
-                yield float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4)), phase
+        yield from loop_lines_of(log)
+
+
+def loop_lines_of(log: Path) -> Iterator[tuple[float, int, int, int, str]]:
+    """(seconds, procs, steps, atoms, phase) of every "Loop time" line of one engine log."""
+    phase = ""
+    for line in log.read_text(errors="replace").splitlines():
+        if line.startswith("GRANFLOW PHASE "):
+            phase = line.split()[2]
+        m = LOOP.match(line)
+        if m:
+            yield float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4)), phase
 
 
 def loop_stats(run_dir: Path) -> tuple[float, float, int]:
@@ -172,13 +178,21 @@ def loop_stats(run_dir: Path) -> tuple[float, float, int]:
     return secs, psteps, procs
 
 
-def overhead(scene: Any, manifest: dict[str, Any], loop_s: float) -> dict[str, float]:
+def earlier_attempts_s(run_dir: Path) -> float:
+    """Engine loop seconds of a resumed run's earlier attempts (their kept logs, log.partNNN.*).
+    Each of their finished run commands ended in a checkpoint the run resumed from; what an
+    attempt ran after its last one was lost and is not counted (it was run again)."""
+    return sum(sec for log in sorted(run_dir.glob("log.part*")) for sec, *_ in loop_lines_of(log))
+
+
+def overhead(scene: Any, manifest: dict[str, Any], loop_s: float, earlier_s: float = 0.0) -> dict[str, float]:
     """granflow's own seconds around the engine's loop, in parts.
 
     render: deck, meshes and plan, timed again here into a scratch folder; around: following
     the log, the stability and early-stop checks, the analysis and the manifest (the
     manifest's span minus the engine's wall time); engine_setup: the engine's time outside
-    its loops (start-up, mesh reading, the set-up of each chunked run command).
+    its loops (start-up, mesh reading, the set-up of each chunked run command), from the
+    engine time of every attempt (``earlier_s`` [s]: the loops of those before the last).
     """
     import tempfile
 
@@ -198,7 +212,7 @@ def overhead(scene: Any, manifest: dict[str, Any], loop_s: float) -> dict[str, f
     own = render_s + around
     return {"render_s": render_s, "around_s": around, "granflow_s": own,
             "granflow_fraction": own / loop_s if loop_s else float("nan"),
-            "engine_setup_s": max(0.0, manifest["wall_time_s"] - loop_s)}
+            "engine_setup_s": max(0.0, manifest["wall_time_s"] + earlier_s - loop_s)}
 
 
 def engine_finished(run_dir: Path) -> bool:
@@ -310,12 +324,14 @@ def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *,
                     "cost_s": float("nan"), "psteps_per_s": float("nan"), "engine_wall_s": float("nan")}
     m = r.manifest
     loop_s, psteps, _ = loop_stats(r.run_dir)
+    earlier = earlier_attempts_s(r.run_dir)  # a resumed run: its cost is every attempt's
     row: dict[str, Any] = {"n_particles": m["results"].get("n_particles", ""),
-                           "engine_wall_s": m["wall_time_s"], "loop_s": loop_s,
+                           "engine_wall_s": m["wall_time_s"] + earlier, "loop_s": loop_s,
                            "psteps_per_s": psteps / loop_s if loop_s else float("nan"), "psteps": psteps,
+                           "attempts": 1 + len(m.get("resumed_from") or []),
                            "reused": r.reused, "run_dir": str(r.run_dir), "unit": unit, "failed": ""}
-    row.update(overhead(scene, m, loop_s))
-    row["cost_s"] = m["wall_time_s"] * np  # core-seconds
+    row.update(overhead(scene, m, loop_s, earlier))
+    row["cost_s"] = row["engine_wall_s"] * np  # core-seconds
     if kind == "hopper" and window:
         w = flowrate_from_massflow(r.run_dir / "massflow.txt", window=HOPPER_WINDOW)
         row.update(value=w.mass_rate_kg_s * 1e3, stderr=w.mass_rate_stderr_kg_s * 1e3)
