@@ -70,9 +70,10 @@ clean: ## remove run directories and the mesh cache (keeps .venv)
 # ---- validation studies (issue 5): long runs, see the cost estimates in inputs/validation/*.yaml
 VALIDATION := inputs/validation
 
-hopper: setup ## Beverloo study: flat silo at 5 orifices + a conical variant (~1 h 10 min on 2 cores)
+hopper: setup ## Beverloo study: flat silo at 5 orifices, a conical variant, D = 5 d without rolling friction (~1 h 20 min on 2 cores)
 	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo.yaml --out $(RUNS)
 	$(GRANFLOW) sweep $(VALIDATION)/hopper_conical.yaml --out $(RUNS)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_d5_no_rolling.yaml --out $(RUNS)
 
 tumbler: setup ## drum study: angle against Fr 1e-4..0.1 and at 1, 5, 25 g (~55 min on 2 cores)
 	$(GRANFLOW) sweep $(VALIDATION)/tumbler_froude.yaml --out $(RUNS)
