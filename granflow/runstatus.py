@@ -20,7 +20,6 @@ from .errors import GranflowError
 #: Folders inside a run directory, or beside run directories, that hold none.
 _NOT_RUNS = {rundir.SUPERSEDED, "dump", "restart", "meshes"}
 _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps")
-_LOG = {"liggghts": "log.liggghts", "lammps": "log.lammps"}
 
 
 @dataclass
@@ -141,6 +140,7 @@ def _answer(results: dict) -> str:
 
 def status_of(run_dir: Path) -> RunStatus:
     """Where one run directory stands (see the module docstring)."""
+    from .pipeline import LOG_NAME
     from .plan import make_plan
     from .resume import find_checkpoint
     from .scene import load_scene
@@ -154,7 +154,7 @@ def status_of(run_dir: Path) -> RunStatus:
         scene = load_scene(run_dir / "scene.yaml")
     except (OSError, GranflowError) as err:
         return RunStatus(run_dir, "unreadable", f"scene.yaml: {err}")
-    log_name = _LOG[scene.engine]
+    log_name = LOG_NAME[scene.engine]
     who = holder(run_dir)
     if who is not None:
         st, marks, loops = _attempt_state(run_dir, log_name)
