@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import warnings
@@ -252,9 +253,14 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("always")
         warnings.showwarning = _show_warning
         try:
-            return int(args.func(args) or 0)
+            rc = int(args.func(args) or 0)
+            sys.stdout.flush()  # a pipe's buffered output fails here, not at exit, if its reader left
+            return rc
         except GranflowError as e:
             print(f"granflow: error: {_one_line(str(e))}", file=sys.stderr)
+            return 1
+        except BrokenPipeError:  # the reader went away (`granflow status | head`): nothing to tell it
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
             return 1
         except KeyboardInterrupt:
             print("granflow: interrupted; finished results are kept, and the same command resumes "

@@ -29,3 +29,17 @@ def test_engines_lists_both_with_versions():
     rows = {r["engine"]: r for r in json.loads(p.stdout)}
     assert "LIGGGHTS-PUBLIC 3.8.0" in rows["liggghts"]["version"]
     assert rows["lammps"]["version"].startswith("LAMMPS (") and rows["lammps"]["GRANULAR"] is True
+
+
+def test_a_reader_that_goes_away_gets_no_error_line(tmp_path):
+    """`granflow check SCENE | head -1`: the pipe closes before granflow writes; no
+    "Broken pipe" error and no traceback on stderr."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "granflow", "check", str(SCENES / "tiny_hopper.yaml")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()  # before the interpreter has even started
+    err = proc.stderr.read()
+    proc.wait(timeout=60)
+    assert "Broken pipe" not in err and "Traceback" not in err and "BrokenPipeError" not in err
