@@ -234,6 +234,10 @@ def tree_bytes(path: Path) -> int:
     return sum(p.lstat().st_size for p in path.rglob("*") if p.is_file() and not p.is_symlink())
 
 
+#: Folders that hold no run directory: a run's own outputs, and the attempts kept aside.
+NOT_RUN_FOLDERS = frozenset({SUPERSEDED, "dump", "restart", "meshes"})
+
+
 def superseded_attempts(out: Path) -> list[Path]:
     """The attempts :func:`set_aside` kept in ``superseded/`` folders at or below ``out``
     (a run folder, a sweep's or a benchmark's), sorted by path."""
@@ -242,9 +246,8 @@ def superseded_attempts(out: Path) -> list[Path]:
         if SUPERSEDED in dirs:
             folder = Path(top) / SUPERSEDED
             found += [p for p in folder.iterdir() if p.is_dir() and not p.is_symlink()]
-        # a run directory holds no superseded folder; do not walk into dumps and attempts
-        dirs[:] = [d for d in dirs if d != SUPERSEDED and not (Path(top) / d / MANIFEST).exists()
-                   and d not in ("dump", "restart", "meshes")]
+        # a run directory holds no superseded folder
+        dirs[:] = [d for d in dirs if d not in NOT_RUN_FOLDERS and not (Path(top) / d / SCENE_JSON).exists()]
     return sorted(found)
 
 

@@ -17,8 +17,6 @@ from . import rundir
 from .engines.logwatch import LogFollower, LogState
 from .errors import GranflowError
 
-#: Folders inside a run directory, or beside run directories, that hold none.
-_NOT_RUNS = {rundir.SUPERSEDED, "dump", "restart", "meshes"}
 _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps")
 
 
@@ -38,7 +36,7 @@ def run_dirs(out: Path) -> list[Path]:
             found.append(here)
             dirs[:] = []
             continue
-        dirs[:] = [d for d in dirs if d not in _NOT_RUNS]
+        dirs[:] = [d for d in dirs if d not in rundir.NOT_RUN_FOLDERS]
     return sorted(found)
 
 
