@@ -27,7 +27,6 @@ import argparse
 import csv
 import math
 import platform
-import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -147,7 +146,6 @@ def choose_fast(rows: list[dict[str, Any]], bound: float, speedup: float) -> dic
 
 
 MEASURING = ("discharge", "rotate", "measure")  # deck phases whose bed is dense and flowing
-LOOP = re.compile(r"^Loop time of ([\d.eE+-]+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
 
 
 def loop_lines(run_dir: Path) -> Iterator[tuple[float, int, int, int, str]]:
@@ -159,13 +157,9 @@ def loop_lines(run_dir: Path) -> Iterator[tuple[float, int, int, int, str]]:
 
 def loop_lines_of(log: Path) -> Iterator[tuple[float, int, int, int, str]]:
     """(seconds, procs, steps, atoms, phase) of every "Loop time" line of one engine log."""
-    phase = ""
-    for line in log.read_text(errors="replace").splitlines():
-        if line.startswith("GRANFLOW PHASE "):
-            phase = line.split()[2]
-        m = LOOP.match(line)
-        if m:
-            yield float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4)), phase
+    from granflow.engines.logwatch import LogFollower
+
+    yield from LogFollower(log).poll().loops
 
 
 def loop_stats(run_dir: Path) -> tuple[float, float, int]:

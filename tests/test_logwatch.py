@@ -41,3 +41,11 @@ def test_lines_arriving_in_pieces_give_the_same_state(tmp_path: Path) -> None:
         f.poll()
     whole = LogFollower(p).poll()
     assert f.state.warnings == whole.warnings and f.state.rows == whole.rows
+
+
+def test_finished_run_commands_are_kept_with_their_phase(tmp_path: Path) -> None:
+    p = tmp_path / "log.lammps"
+    p.write_text(LOG + "GRANFLOW PHASE discharge\nStep Atoms\n       0 50\n"
+                 "Loop time of 2.25 on 2 procs for 400 steps with 48 atoms\nLoop time of bad\n")
+    loops = LogFollower(p).poll().loops
+    assert [tuple(lp) for lp in loops] == [(0.5, 1, 100, 50, "fill"), (2.25, 2, 400, 48, "discharge")]

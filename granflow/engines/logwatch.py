@@ -3,8 +3,22 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
+
+_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
+
+
+class Loop(NamedTuple):
+    """One finished ``run`` command, from the engine's "Loop time" line."""
+
+    seconds: float  # the loop's wall time [s]
+    procs: int
+    steps: int
+    atoms: int
+    phase: str  # the granflow phase it ran in ("" before the first)
 
 
 @dataclass
@@ -24,6 +38,7 @@ class LogState:
     version: str = ""
     restarts: list[tuple[str, int, list[str]]] = field(default_factory=list)  # (label, step, extra)
     marks: dict[str, str] = field(default_factory=dict)
+    loops: list[Loop] = field(default_factory=list)
 
 
 class LogFollower:
@@ -106,6 +121,9 @@ class LogFollower:
             s.step = int(tok[0])
         elif line.startswith("Loop time"):
             s.columns = []
+            if m := _LOOP.match(line):
+                s.loops.append(Loop(float(m.group(1)), int(m.group(2)), int(m.group(3)),
+                                    int(m.group(4)), s.phase.split()[0] if s.phase else ""))
 
     def _add_warning(self, text: str) -> None:
         if text not in self.state.warnings:
