@@ -8,7 +8,6 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,8 +15,6 @@ from pathlib import Path
 from . import rundir
 from .engines.logwatch import LogFollower, LogState
 from .errors import GranflowError
-
-_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps")
 
 
 @dataclass
@@ -62,24 +59,20 @@ def _attempt_state(run_dir: Path, log_name: str) -> tuple[LogState, dict[str, st
     buffering its log), the phase marks of all attempts, and the current attempt's finished
     ``run`` commands as (loop wall time [s], steps), from the newest attempt that has any."""
     stem, ext = log_name.split(".", 1)
-    marks: dict[str, str] = {}
-    for part in sorted(run_dir.glob(f"{stem}.part*.{ext}")):
-        marks.update(LogFollower(part).poll().marks)
-    cur = LogFollower(run_dir / log_name).poll()
+    parts = [LogFollower(p).poll() for p in sorted(run_dir.glob(f"{stem}.part*.{ext}"))]
+    log = LogFollower(run_dir / log_name).poll()
     screen = run_dir / "stdout.txt"
-    if screen.exists():
-        sc = LogFollower(screen).poll()
-        if sc.step > cur.step:
-            cur = sc
-    marks.update(cur.marks)
+    sc = LogFollower(screen).poll() if screen.exists() else LogState()
+    cur = sc if sc.step > log.step else log
+    marks: dict[str, str] = {}
+    for st in parts + [cur]:  # first value: older LIGGGHTS decks re-marked a resumed measure
+        for k, v in st.marks.items():
+            marks.setdefault(k, v)
     loops: list[tuple[float, int]] = []
-    parts = sorted(run_dir.glob(f"{stem}.part*.{ext}"), reverse=True)
-    for p in [run_dir / log_name, screen] + parts:  # the newest attempt that finished a run command
-        if p.exists():
-            loops = [(float(m.group(1)), int(m.group(3)))
-                     for line in p.read_text(errors="replace").splitlines() if (m := _LOOP.match(line))]
-            if loops:
-                break
+    for st in [log, sc] + parts[::-1]:  # the newest attempt that finished a run command
+        loops = [(lp.seconds, lp.steps) for lp in st.loops]
+        if loops:
+            break
     return cur, marks, loops
 
 

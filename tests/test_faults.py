@@ -17,6 +17,7 @@ import yaml
 
 from granflow import processes, rundir
 from granflow.errors import RunDirError
+from granflow.engines.logwatch import LogFollower
 from granflow.flowrate import read_massflow
 from granflow.pipeline import run_dir_for, run_scene
 from granflow.runstatus import status_of
@@ -115,6 +116,8 @@ def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path
     r = run_scene(scene_from_dict(data), out, progress=False)
     step = r.manifest["resumed_from"][0]["step"]
     assert r.manifest["resumed_from"][0]["phase"] == "measure"
+    first, resumed = (LogFollower(d / n).poll().marks for n in ("log.part001.liggghts", "log.liggghts"))
+    assert resumed["measure_start"] == first["measure_start"] != str(step)  # the measurement's own start
     # frames before the checkpoint are the uninterrupted run's own; the joined run has as many frames
     before = sorted(p.name for p in (ref.run_dir / "dump").glob("frame.*.dump") if int(p.name.split(".")[1]) < step)
     assert before and all((d / "dump" / n).read_bytes() == (ref.run_dir / "dump" / n).read_bytes() for n in before)

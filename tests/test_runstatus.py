@@ -11,7 +11,7 @@ import pytest
 from granflow import rundir
 from granflow.engines.logwatch import LogState
 from granflow.plan import make_plan
-from granflow.runstatus import holder, progress, run_dirs
+from granflow.runstatus import _attempt_state, holder, progress, run_dirs
 from granflow.scene import load_scene
 
 SCENES = Path(__file__).resolve().parent / "scenes"
@@ -36,6 +36,21 @@ def test_drum_progress_counts_spin_up_then_measurement_and_the_time_left():
     assert out == f"measuring {plan.rotate_steps // 2 * plan.dt:.3g} of {plan.rotate_steps * plan.dt:.3g} s"
     # before the rotation, only the phase and the step: fill and settle end on a criterion
     assert progress(scene, plan, LogState(step=42, phase="settle"), {}, [(4.0, 2000)]) == "settle, step 42"
+
+
+def test_a_resumed_attempt_counts_from_the_first_attempt_s_marks_and_its_own_speed(tmp_path: Path):
+    # the first attempt started measuring at step 1000 and checkpointed at 5000; an older deck
+    # re-marked the resumed measurement at its own first step, which must not restart the count
+    (tmp_path / "log.part001.liggghts").write_text(
+        "GRANFLOW PHASE measure\nGRANFLOW MARK measure_start 1000\n"
+        "Loop time of 8.0 on 1 procs for 4000 steps with 10 atoms\nGRANFLOW RESTART measure 5000\n")
+    (tmp_path / "log.liggghts").write_text(
+        "GRANFLOW PHASE measure\nGRANFLOW MARK measure_start 5000\nStep Atoms\n5000 10\n"
+        "Loop time of 2.0 on 1 procs for 2000 steps with 10 atoms\nStep Atoms\n7000 10\n")
+    st, marks, loops = _attempt_state(tmp_path, "log.liggghts")
+    assert st.step == 7000 and marks["measure_start"] == "1000" and loops == [(2.0, 2000)]
+    (tmp_path / "log.liggghts").write_text("GRANFLOW PHASE measure\nStep Atoms\n5000 10\n")
+    assert _attempt_state(tmp_path, "log.liggghts")[2] == [(8.0, 4000)]  # none yet: the last attempt's
 
 
 def test_hopper_progress_is_in_seconds_of_discharge_at_most_the_scene_duration():
