@@ -112,15 +112,21 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 1 if bad else 0
 
 
+def _runs_folders(names: list[str]) -> list[Path]:
+    """The folders named on the command line, each checked to exist before any is read."""
+    for out in map(Path, names):
+        if not out.is_dir():
+            raise RunDirError(f"{out} is not a folder of run directories")
+    return [Path(n) for n in names]
+
+
 def cmd_status(args: argparse.Namespace) -> int:
     from collections import Counter
 
     from .runstatus import run_dirs, status_of
 
     found = []
-    for out in map(Path, args.out):
-        if not out.is_dir():
-            raise RunDirError(f"{out} is not a folder of run directories")
+    for out in _runs_folders(args.out):
         found += [status_of(d) for d in run_dirs(out)]
     if args.json:
         json.dump([{"run_dir": str(s.run_dir), "state": s.state, "detail": s.detail} for s in found], sys.stdout,
@@ -141,9 +147,7 @@ def cmd_prune(args: argparse.Namespace) -> int:
     from . import rundir
 
     total = 0
-    for out in map(Path, args.out):
-        if not out.is_dir():
-            raise RunDirError(f"{out} is not a folder of run directories")
+    for out in _runs_folders(args.out):
         for p in rundir.superseded_attempts(out):
             size = rundir.tree_bytes(p)
             total += size

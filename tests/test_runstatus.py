@@ -88,3 +88,13 @@ def test_cli_status_of_an_empty_folder(tmp_path: Path, capsys, args):
     out = capsys.readouterr().out
     assert ("no run directories" in out) if "--json" not in args else out.strip() == "[]"
     assert main(["status", str(tmp_path / "missing")]) == 1
+
+
+def test_cli_prune_checks_every_folder_before_removing_anything(tmp_path: Path, capsys):
+    from granflow.cli import main
+
+    kept = tmp_path / "runs" / rundir.SUPERSEDED / "hopper-1-20261214T000000Z"
+    kept.mkdir(parents=True)
+    (kept / "log.liggghts").write_text("x")
+    assert main(["prune", str(tmp_path / "runs"), str(tmp_path / "missing"), "--yes"]) == 1
+    assert "missing is not a folder of run directories" in capsys.readouterr().err and kept.exists()
