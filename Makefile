@@ -70,14 +70,15 @@ clean: ## remove run directories and the mesh cache (keeps .venv)
 # ---- validation studies (issue 5): long runs, see the cost estimates in inputs/validation/*.yaml
 VALIDATION := inputs/validation
 
-hopper: setup ## Beverloo study: flat silo at 5 orifices, a conical variant, D = 5 d without rolling friction (~1 h 20 min on 2 cores)
+hopper: setup ## Beverloo study: flat silo at 5 orifices, a conical variant, the five orifices again without rolling friction (~1 h 40 min on 2 cores)
 	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo.yaml --out $(RUNS)
 	$(GRANFLOW) sweep $(VALIDATION)/hopper_conical.yaml --out $(RUNS)
-	$(GRANFLOW) sweep $(VALIDATION)/hopper_d5_no_rolling.yaml --out $(RUNS)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo_no_rolling.yaml --out $(RUNS)
 
 tumbler: setup ## drum study: angle against Fr 1e-4..0.1 and at 1, 5, 25 g (~55 min on 2 cores)
 	$(GRANFLOW) sweep $(VALIDATION)/tumbler_froude.yaml --out $(RUNS)
 
 report: setup ## validation report of the finished study runs -> validation/report/report.{html,md}
-	$(GRANFLOW) report $(VALIDATION)/hopper_beverloo.yaml $(VALIDATION)/hopper_conical.yaml \
+	$(GRANFLOW) report $(VALIDATION)/hopper_beverloo.yaml $(VALIDATION)/hopper_beverloo_no_rolling.yaml \
+	  $(VALIDATION)/hopper_conical.yaml \
 	  $(VALIDATION)/tumbler_froude.yaml --runs $(RUNS) --allow-incomplete -o validation/report

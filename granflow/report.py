@@ -509,7 +509,8 @@ def _cone_part(st: Study, cone: list[RunRecord], flat_pool: list[RunRecord], ref
                  and _geo(f).get("bottom", "flat") == "flat"
                  and math.isclose(f.results["orifice_diameter_m"], dd, rel_tol=1e-6)
                  and math.isclose(f.results["particle_diameter_m"], d, rel_tol=1e-6)
-                 and math.isclose(f.gravity_g, r.gravity_g, rel_tol=1e-9)]
+                 and math.isclose(f.gravity_g, r.gravity_g, rel_tol=1e-9)
+                 and f.scene.get("material") == r.scene.get("material")]  # not another study's beads
         if match:
             f = match[0]
             w_flat, e_flat = f.results["mass_rate_kg_s"], f.results.get("mass_rate_stderr_kg_s") or 0.0

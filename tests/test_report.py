@@ -261,6 +261,12 @@ def test_hopper_study_fits_c_and_k_and_flags_the_cone():
     cone_check = next(c for c in st.checks if c.name.startswith("cone factor"))
     assert cone_check.status == "pass" and "1.3" in cone_check.value  # 1.3 lies in the F band 1.21-1.58
     assert len(st.figures) == 2  # W vs D, W^(2/5) vs D (no massflow.txt for in-memory records)
+    # a flat run at the same D with other beads (another study's, say without rolling friction)
+    # is not the cone's flat rate, even listed first
+    other = _record("hopper", {**recs[2].results, "mass_rate_kg_s": 2 * w_flat},
+                    {**recs[2].scene, "material": {"rolling_friction": 0.0}}, "other")
+    st = report.hopper_study("bev", "test", recs + [cone], val.load_beverloo(), [other] + recs)
+    assert "flat run p2" in next(t for t in st.tables if t.title.startswith("Conical")).rows[0][5]
 
 
 def test_tumbler_study_collapse_and_reference():
