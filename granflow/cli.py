@@ -126,8 +126,12 @@ def cmd_status(args: argparse.Namespace) -> int:
     from .runstatus import run_dirs, status_of
 
     found = []
-    for out in _runs_folders(args.out):
-        found += [status_of(d) for d in run_dirs(out)]
+    seen: set[Path] = set()
+    for out in _runs_folders(args.out):  # a run below two of the folders named is listed once
+        for d in run_dirs(out):
+            if d.resolve() not in seen:
+                seen.add(d.resolve())
+                found.append(status_of(d))
     if args.json:
         json.dump([{"run_dir": str(s.run_dir), "state": s.state, "detail": s.detail} for s in found], sys.stdout,
                   indent=2)
@@ -146,15 +150,18 @@ def cmd_prune(args: argparse.Namespace) -> int:
 
     from . import rundir
 
-    total = 0
+    attempts: dict[Path, Path] = {}  # one entry for an attempt below two of the folders named
     for out in _runs_folders(args.out):
         for p in rundir.superseded_attempts(out):
-            size = rundir.tree_bytes(p)
-            total += size
-            print(f"{'removed' if args.yes else 'would remove'} {p} ({size / 2**20:.1f} MiB)")
-            if args.yes:
-                shutil.rmtree(p)
-    if not total:
+            attempts.setdefault(p.resolve(), p)
+    total = 0
+    for p in attempts.values():
+        size = rundir.tree_bytes(p)
+        total += size
+        print(f"{'removed' if args.yes else 'would remove'} {p} ({size / 2**20:.1f} MiB)")
+        if args.yes:
+            shutil.rmtree(p)
+    if not attempts:
         print("nothing to remove: no superseded attempts")
     elif not args.yes:
         print(f"{total / 2**20:.1f} MiB in all; nothing removed yet: run again with --yes to remove them")

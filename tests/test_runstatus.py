@@ -90,6 +90,17 @@ def test_cli_status_of_an_empty_folder(tmp_path: Path, capsys, args):
     assert main(["status", str(tmp_path / "missing")]) == 1
 
 
+def test_cli_status_lists_a_run_below_two_named_folders_once(tmp_path: Path, capsys):
+    from granflow.cli import main
+
+    d = tmp_path / "runs" / "bench" / "hopper-1"
+    d.mkdir(parents=True)
+    (d / rundir.SCENE_JSON).write_text("{}")
+    assert main(["status", str(tmp_path / "runs"), str(tmp_path / "runs" / "bench"), "--all"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("runs/bench/hopper-1 ") == 1 and out.strip().endswith("1 unreadable"), out
+
+
 def test_cli_prune_checks_every_folder_before_removing_anything(tmp_path: Path, capsys):
     from granflow.cli import main
 
@@ -98,3 +109,6 @@ def test_cli_prune_checks_every_folder_before_removing_anything(tmp_path: Path, 
     (kept / "log.liggghts").write_text("x")
     assert main(["prune", str(tmp_path / "runs"), str(tmp_path / "missing"), "--yes"]) == 1
     assert "missing is not a folder of run directories" in capsys.readouterr().err and kept.exists()
+    # named twice (the folder and the one holding it): removed once, no error the second time
+    assert main(["prune", str(tmp_path), str(tmp_path / "runs"), "--yes"]) == 0
+    assert capsys.readouterr().out.count("removed ") == 1 and not kept.exists()
