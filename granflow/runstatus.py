@@ -8,6 +8,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import statistics
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,7 +85,7 @@ def _duration(seconds: float) -> str:
 def progress(scene, plan, st: LogState, marks: dict[str, str],
              loops: list[tuple[float, int]]) -> str:
     """Pure: the phase a run is in, how far into its measured phase [s of simulated time] and,
-    from the speed of its last long finished ``run`` command (``loops``: (wall s, steps)),
+    from the speed of its last long finished ``run`` commands (``loops``: (wall s, steps)),
     about how long the rest takes."""
     from .scene import Hopper
 
@@ -110,11 +111,12 @@ def progress(scene, plan, st: LogState, marks: dict[str, str],
             where = f"spin-up {done * dt:.3g} of {plan.spinup_steps * dt:.3g} s"
             left = max(plan.spinup_steps - done, 0) + plan.rotate_steps
     if left is not None and loops:
-        # the last long run command: a resume's first, short one is mostly start-up
+        # long run commands only (a resume's first, short one is mostly start-up); the median of
+        # the last three, so that one chunk run through a pause or beside a busy job does not set it
         longest = max(n for _, n in loops)
-        wall, steps = next((w, n) for w, n in reversed(loops) if n >= 0.5 * longest)
-        if steps > 0 and wall > 0:
-            rate = steps / wall
+        rates = [n / w for w, n in loops if n >= 0.5 * longest and n > 0 and w > 0][-3:]
+        if rates:
+            rate = statistics.median(rates)
             where += f"; about {_duration(left / rate)} left at {rate:.3g} steps/s"
     return where
 

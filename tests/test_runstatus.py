@@ -30,6 +30,9 @@ def test_drum_progress_counts_spin_up_then_measurement_and_the_time_left():
     minutes = round(left_s / 60)
     assert (f"about {minutes // 60} h {minutes % 60:02d} min left" if minutes >= 60
             else f"about {max(minutes, 1)} min left") in out and "500 steps/s" in out
+    # one chunk run through a pause (twice as long) among the last three long ones does not set the speed
+    paused = progress(scene, plan, st, {"spinup_start": str(start)}, [(4.0, 2000), (8.0, 2000), (4.0, 2000)])
+    assert "500 steps/s" in paused
     m0 = start + plan.spinup_steps
     st = LogState(step=m0 + plan.rotate_steps // 2, phase="measure")
     out = progress(scene, plan, st, {"spinup_start": str(start), "measure_start": str(m0)}, [])
