@@ -6,8 +6,8 @@
 # line, most at the smallest orifice, and the fitted k falls towards 1.5.
 #   granflow sweep inputs/validation/hopper_beverloo_no_rolling.yaml --out runs
 #   make report   (its own Beverloo fit, next to the series with rolling friction)
-# Cost: about 20 min on one core for D = 5 d, about as long as the series with
-# rolling friction in all (~40 min with --jobs 2).
+# Cost: 3870 core-s measured (20 min for D = 5 d, 9-16 min for the others),
+# about 35 min with --jobs 2.
 name: hopper-beverloo-no-rolling
 description: flat-bottomed silo discharge rate against orifice diameter, without rolling friction
 base: hopper_base.yaml
@@ -18,3 +18,7 @@ zip:
   material.rolling_model:    [null, null, null, null, null]        # (no rolling model without rolling friction)
 slurm:
   time: "01:00:00"
+#
+# Result (LIGGGHTS 3.8.0, 2026-12-14; README, validation/report): every point
+# within 3.5 % of Beverloo with C 0.58, k 1.5; fit C = 0.587 +/- 0.014,
+# k = 1.52 +/- 0.07, against k = 1.70 +/- 0.03 with rolling friction.
