@@ -71,7 +71,10 @@ GRIDS: dict[str, dict[str, dict[str, list[Any]]]] = {
                "dt": [0.05, 0.10, 0.20, 0.40], "engine": [], "np": [], "interval": [],
                "extra": [(5.0e7, 0.80), (5.0e7, 0.60), (5.0e7, 0.40), (5.0e7, 0.20)],
                "replicate": {(5.0e8, 0.10): 3, (5.0e7, 0.80): 4, (5.0e7, 0.60): 4, (5.0e7, 0.40): 4,
-                             (5.0e6, 0.40): 4}}
+                             (5.0e6, 0.40): 4}
+               # the hopper's single stiff fills all read 1.7-2.8 % below a three-fill reference:
+               # two more reference fills and two more at 50 MPa say whether that is chance
+               | ({(5.0e8, 0.10): 5, (5.0e7, 0.10): 3} if kind == "hopper" else {})}
         for kind in ("hopper", "tumbler")
     },
 }
