@@ -203,7 +203,9 @@ def overhead(scene: Any, manifest: dict[str, Any], loop_s: float, earlier_s: flo
     if re:  # engine and analysis ran at different times: count the two spans around them
         around = (re["engine_ended"] - manifest["started"] - manifest["wall_time_s"]
                   + manifest["ended"] - re["at"])
-    else:
+    elif manifest.get("elapsed_s") is not None:  # one clock for both spans
+        around = manifest["elapsed_s"] - manifest["wall_time_s"]
+    else:  # older manifests: the wall clock, which a stepped clock (a paused machine) skews
         around = manifest["ended"] - manifest["started"] - manifest["wall_time_s"]
     around = max(0.0, around)
     own = render_s + around

@@ -241,6 +241,7 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
         else:
             rendered, resumed = _fresh_or_resume(scene, run_dir)
             er, early_stop, started, reanalysed = None, None, time.time(), None
+        t_mono = time.monotonic()  # spans from here on the monotonic clock: the wall clock can be stepped
         engine = _engine(scene)
         stopper = EarlyStop(scene, rendered.plan, run_dir)
         stability = StabilityWatch(scene, rendered.plan)
@@ -299,6 +300,9 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "resumed_from": resumed,
             "started": started,
             "ended": time.time(),
+            # seconds from started to here by the clock the engine's wall time is measured on
+            # (this attempt; a re-analysis: the analysis alone)
+            "elapsed_s": time.monotonic() - t_mono,
             "reanalysed": reanalysed,
             "granflow_version": __version__,
             "python": sys.version.split()[0],

@@ -155,6 +155,10 @@ def test_overhead_of_a_reanalysed_run_counts_only_the_spans_around_engine_and_an
     # engine 1000-1051, a failed analysis, then re-analysed a day later in 1.5 s
     again = fresh | {"ended": 87401.5, "reanalysed": {"engine_ended": 1051.0, "at": 87400.0}}
     assert t.overhead(scene, again, 49.0)["around_s"] == pytest.approx(1.0 + 1.5)
+    # the wall clock stepped 14 s forward during the run (a paused machine): the manifest's
+    # monotonic span, the engine's own clock, gives granflow's 2 s, not 16
+    stepped = fresh | {"ended": 1066.0, "elapsed_s": 52.0}
+    assert t.overhead(scene, stepped, 49.0)["around_s"] == pytest.approx(2.0)
 
 
 def test_a_failed_run_counts_for_throughput_only_if_its_engine_finished(tmp_path: Path) -> None:

@@ -35,6 +35,8 @@ def test_hopper_run_directory_is_complete(tiny_runs):
     assert m["status"] == "complete" and m["exit_status"] == 0
     assert "LIGGGHTS-PUBLIC 3.8.0" in m["engine_version"]
     assert m["deck_sha256"] == rundir.sha256_file(d / "in.liggghts")
+    # granflow's own time, on the engine's clock: positive and a small part of the run
+    assert 0 < m["elapsed_s"] - m["wall_time_s"] < 0.5 * m["wall_time_s"]
     assert rundir.verify(d) == []
     assert not r.reused
     assert not (d / "restart").exists()  # checkpoints are not results: removed once complete
