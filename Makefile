@@ -48,7 +48,7 @@ bench: setup ## run time against error: E real glass..1000x softer, dt 5-40 %, e
 bench-quick: setup ## the same on a grid that fits ~30 min on 2 cores (reference 10x stiffer than the default scenes)
 	$(PY) benchmarks/tradeoff.py --grid quick
 
-bench-stiff: setup ## the same with a reference 100x stiffer than the default scenes, stiffness up to real glass, replicated fills (~12 h on 2 cores, 6-8 h of it the two real-glass points) -> tradeoff_stiff.*
+bench-stiff: setup ## the same with a reference 100x stiffer than the default scenes, stiffness up to real glass, replicated fills (~12 h on 2 cores, 7 h of it the two real-glass points) -> tradeoff_stiff.*
 	$(PY) benchmarks/tradeoff.py --grid stiff
 
 bench-size: setup ## cost against size: one hopper family, 5 000 to 100 000 particles (~10 min on 2 cores) -> benchmarks/results/cost_vs_size.*

@@ -182,12 +182,25 @@ def earlier_attempts_s(run_dir: Path) -> float:
     return sum(sec for log in sorted(run_dir.glob("log.part*")) for sec, *_ in loop_lines_of(log))
 
 
-def overhead(scene: Any, manifest: dict[str, Any], loop_s: float, earlier_s: float = 0.0) -> dict[str, float]:
+def engine_span_by_files(run_dir: Path, engine: str) -> float | None:
+    """Wall-clock seconds from the last attempt's deck being written to its log's last write,
+    from the files' times: the engine's span on the same clock as a manifest's started/ended
+    (its exit after the last log line, some 0.1 s, then counts as granflow's)."""
+    decks = sorted(run_dir.glob(f"in.resume*.{engine}")) or [run_dir / f"in.{engine}"]
+    log = run_dir / f"log.{engine}"
+    try:
+        return log.stat().st_mtime - decks[-1].stat().st_mtime
+    except OSError:
+        return None
+
+
+def overhead(scene: Any, manifest: dict[str, Any], loop_s: float, earlier_s: float = 0.0,
+             run_dir: Path | None = None) -> dict[str, float]:
     """granflow's own seconds around the engine's loop, in parts.
 
     render: deck, meshes and plan, timed again here into a scratch folder; around: following
     the log, the stability and early-stop checks, the analysis and the manifest (the
-    manifest's span minus the engine's wall time); engine_setup: the engine's time outside
+    manifest's span minus the engine's, both on one clock); engine_setup: the engine's time outside
     its loops (start-up, mesh reading, the set-up of each chunked run command), from the
     engine time of every attempt (``earlier_s`` [s]: the loops of those before the last).
     """
@@ -205,8 +218,9 @@ def overhead(scene: Any, manifest: dict[str, Any], loop_s: float, earlier_s: flo
                   + manifest["ended"] - re["at"])
     elif manifest.get("elapsed_s") is not None:  # one clock for both spans
         around = manifest["elapsed_s"] - manifest["wall_time_s"]
-    else:  # older manifests: the wall clock, which a stepped clock (a paused machine) skews
-        around = manifest["ended"] - manifest["started"] - manifest["wall_time_s"]
+    else:  # older manifests: both spans on the wall clock, the engine's from its files' times
+        span = engine_span_by_files(run_dir, scene.engine) if run_dir is not None else None
+        around = manifest["ended"] - manifest["started"] - (manifest["wall_time_s"] if span is None else span)
     around = max(0.0, around)
     own = render_s + around
     return {"render_s": render_s, "around_s": around, "granflow_s": own,
@@ -329,7 +343,7 @@ def run_data(kind: str, data: dict[str, Any], np: int, out: Path, label: str, *,
                            "psteps_per_s": psteps / loop_s if loop_s else float("nan"), "psteps": psteps,
                            "attempts": 1 + len(m.get("resumed_from") or []),
                            "reused": r.reused, "run_dir": str(r.run_dir), "unit": unit, "failed": ""}
-    row.update(overhead(scene, m, loop_s, earlier))
+    row.update(overhead(scene, m, loop_s, earlier, r.run_dir))
     row["cost_s"] = row["engine_wall_s"] * np  # core-seconds
     if kind == "hopper" and window:
         w = flowrate_from_massflow(r.run_dir / "massflow.txt", window=HOPPER_WINDOW)

@@ -161,6 +161,22 @@ def test_overhead_of_a_reanalysed_run_counts_only_the_spans_around_engine_and_an
     assert t.overhead(scene, stepped, 49.0)["around_s"] == pytest.approx(2.0)
 
 
+def test_overhead_of_an_older_manifest_takes_the_engine_span_from_its_files(tmp_path: Path) -> None:
+    import os
+
+    from granflow.scene import load_scene
+
+    scene = load_scene(Path(__file__).parent / "scenes" / "tiny_hopper.yaml")
+    # no elapsed_s; the wall clock stepped 14 s during the engine's 50 s: the deck was written
+    # at the start, the log last at 1064 by the same clock as started/ended
+    for name, when in (("in.liggghts", 999.0), ("in.resume001.liggghts", 1000.0), ("log.liggghts", 1064.0)):
+        (tmp_path / name).write_text("x")
+        os.utime(tmp_path / name, (when, when))
+    old = {"started": 1000.0, "wall_time_s": 50.0, "ended": 1066.0}
+    assert t.overhead(scene, old, 49.0, run_dir=tmp_path)["around_s"] == pytest.approx(2.0)
+    assert t.overhead(scene, old, 49.0)["around_s"] == pytest.approx(16.0)  # without the files
+
+
 def test_a_failed_run_counts_for_throughput_only_if_its_engine_finished(tmp_path: Path) -> None:
     import json
 

@@ -1,10 +1,10 @@
 # fast: per experiment, the cheapest point of `make bench-stiff` that is within the
 # goal of issue 7 (rate within 3 %, angle within 1 deg, |error| + 1 sigma) of that
 # benchmark's reference: E = 500 MPa (100x the default beads) at 10 % of the
-# Rayleigh time, three fills (benchmarks/results/tradeoff_stiff.md, 2026-12-14,
+# Rayleigh time, five fills for the hopper, three for the drum (benchmarks/results/tradeoff_stiff.md, 2026-12-14,
 # LIGGGHTS 3.8.0, default scenes).
 #   hopper : the default beads (5 MPa) at 40 % of the Rayleigh time:
-#            25.6x cheaper than the reference, rate -0.6 % +/- 2.0 % (4 fills)
+#            25.7x cheaper than the reference, rate +0.1 % +/- 1.8 % (4 fills)
 #   tumbler: 10x stiffer beads (50 MPa) at 80 %: 16.6x cheaper, angle -0.53 +/- 0.41 deg
 #            (4 fills; 60 % gives 13.5x at -0.43 +/- 0.43). The default 5 MPa beads read
 #            about 1.1 deg low at any timestep, so the drum's fast setting is stiffer beads at a
