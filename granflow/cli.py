@@ -8,6 +8,7 @@ import os
 import signal
 import sys
 import warnings
+from collections.abc import Iterable
 from pathlib import Path
 
 from . import __version__
@@ -114,10 +115,19 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 def _runs_folders(names: list[str]) -> list[Path]:
     """The folders named on the command line, each checked to exist before any is read."""
-    for out in map(Path, names):
+    folders = [Path(n) for n in names]
+    for out in folders:
         if not out.is_dir():
             raise RunDirError(f"{out} is not a folder of run directories")
-    return [Path(n) for n in names]
+    return folders
+
+
+def _once(paths: Iterable[Path]) -> list[Path]:
+    """``paths`` in order, each once: a path below two of the folders named is found twice."""
+    first: dict[Path, Path] = {}
+    for p in paths:
+        first.setdefault(p.resolve(), p)
+    return list(first.values())
 
 
 def cmd_status(args: argparse.Namespace) -> int:
@@ -125,13 +135,7 @@ def cmd_status(args: argparse.Namespace) -> int:
 
     from .runstatus import run_dirs, status_of
 
-    found = []
-    seen: set[Path] = set()
-    for out in _runs_folders(args.out):  # a run below two of the folders named is listed once
-        for d in run_dirs(out):
-            if d.resolve() not in seen:
-                seen.add(d.resolve())
-                found.append(status_of(d))
+    found = [status_of(d) for d in _once(d for out in _runs_folders(args.out) for d in run_dirs(out))]
     if args.json:
         json.dump([{"run_dir": str(s.run_dir), "state": s.state, "detail": s.detail} for s in found], sys.stdout,
                   indent=2)
@@ -150,12 +154,9 @@ def cmd_prune(args: argparse.Namespace) -> int:
 
     from . import rundir
 
-    attempts: dict[Path, Path] = {}  # one entry for an attempt below two of the folders named
-    for out in _runs_folders(args.out):
-        for p in rundir.superseded_attempts(out):
-            attempts.setdefault(p.resolve(), p)
+    attempts = _once(p for out in _runs_folders(args.out) for p in rundir.superseded_attempts(out))
     total = 0
-    for p in attempts.values():
+    for p in attempts:
         size = rundir.tree_bytes(p)
         total += size
         print(f"{'removed' if args.yes else 'would remove'} {p} ({size / 2**20:.1f} MiB)")
