@@ -186,8 +186,10 @@ def engine_span_by_files(run_dir: Path, engine: str) -> float | None:
     """Wall-clock seconds from the last attempt's deck being written to its log's last write,
     from the files' times: the engine's span on the same clock as a manifest's started/ended
     (its exit after the last log line, some 0.1 s, then counts as granflow's)."""
-    decks = sorted(run_dir.glob(f"in.resume*.{engine}")) or [run_dir / f"in.{engine}"]
-    log = run_dir / f"log.{engine}"
+    from granflow.pipeline import DECK_NAME, LOG_NAME
+
+    decks = sorted(run_dir.glob(f"in.resume*.{engine}")) or [run_dir / DECK_NAME[engine]]
+    log = run_dir / LOG_NAME[engine]
     try:
         return log.stat().st_mtime - decks[-1].stat().st_mtime
     except OSError:
