@@ -9,7 +9,7 @@ CMA-ES, each with the same budget on the same problem; every evaluation is its o
 Evaluations to answer: the number after which the answer stays within ``--within`` of the
 truth for every later evaluation (answers replayed from each calibration's evaluations, as
 the calibration itself would have given them). The same comparison on a synthetic response
-(an exact line plus fill noise, 12 seeds by default, no engine) gives the optimisers' spread.
+(a saturating curve plus fill noise, 12 seeds by default, no engine) gives the optimisers' spread.
 
 Writes benchmarks/results/calibration.{csv,md} (the rows and the report). Runs are
 content-addressed under --out: a re-run reuses them.
@@ -65,11 +65,16 @@ def evaluations_to_answer(search: Search, evals: list[Evaluation], optimiser: st
     return hit, trail
 
 
-def synthetic(optimiser: str, seed: int, truth: float, budget: int, slope: float = 100.0,
-              noise: float = 0.4) -> int | None:
-    """Evaluations to answer on angle = 26 + slope x + fill noise (the target a run at the truth)."""
+def response(x: float) -> float:
+    """The synthetic response: an angle [deg] rising with x and saturating, as a drum's or a
+    heap's angle does with rolling friction (44.6 deg per unit at x = 0.09)."""
+    return 26.0 + 12.0 * (1.0 - math.exp(-x / 0.06))
+
+
+def synthetic(optimiser: str, seed: int, truth: float, budget: int, noise: float = 0.4) -> int | None:
+    """Evaluations to answer on :func:`response` + fill noise (the target one such run at the truth)."""
     rng = np.random.default_rng(seed)
-    target = 26.0 + slope * truth + rng.normal(0, noise)
+    target = response(truth) + rng.normal(0, noise)
     search = Search([0.0], [0.3], [(target, noise)], seed=seed)
     evals: list[Evaluation] = []
     while len(evals) < budget:
@@ -77,8 +82,7 @@ def synthetic(optimiser: str, seed: int, truth: float, budget: int, slope: float
         xs = (search.propose_gp(evals, n) if optimiser == "gp" else search.propose_grid(evals, n, budget)
               if optimiser == "grid" else search.propose_cmaes(evals, n)[0][:n])
         for j, x in enumerate(xs):
-            evals.append(Evaluation(len(evals), tuple(x), len(evals),
-                                    [26.0 + slope * x[0] + rng.normal(0, noise)], [0.3]))
+            evals.append(Evaluation(len(evals), tuple(x), len(evals), [response(x[0]) + rng.normal(0, noise)], [0.3]))
     return evaluations_to_answer(search, evals, optimiser, truth, 0.01)[0]
 
 
@@ -177,7 +181,8 @@ def report(args: argparse.Namespace, target: dict[str, Any] | None, rows: list[d
                          f"{r['cost_core_s']:.0f} |" if r["answer"] is not None else
                          f"| {r['optimiser']} | {r['evaluations']} | not reached | n/a | n/a | n/a | {r['cost_core_s']:.0f} |")
         lines.append("")
-    lines += ["Synthetic response (angle = 26 + 100 x deg, fill noise 0.4 deg, the target one such run at the truth; "
+    lines += ["Synthetic response (angle = 26 + 12 (1 - exp(-x / 0.06)) deg, rising and saturating as an angle does "
+              "with rolling friction; fill noise 0.4 deg; the target one such run at the truth; "
               f"{len(next(iter(synth.values())))} seeds, no engine):\n", "| optimiser | reached within the budget | median evaluations to answer |",
               "|---|---:|---:|"]
     for o, hits in synth.items():

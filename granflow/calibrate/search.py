@@ -12,9 +12,10 @@ result against the parameters. The answer minimises
 interval is where chi2 <= chi2_min + 1 (2.30 for two parameters): it holds the target's
 error bar and what the noisy runs leave unknown about the response.
 
-- ``gp``: Bayesian optimisation. A small space-filling start, then each round the points of
-  least optimistic chi2 (each mu_i moved by 2 s_i towards its target), ties broken towards
-  the most uncertain, kept apart by a tenth of the box.
+- ``gp``: Bayesian optimisation. A small space-filling start, then each round first the
+  surrogate's best point (least chi2: a run there narrows the interval most), then the most
+  uncertain points of the plausible region (chi2 within its 1-sigma rise), a tenth of the
+  box apart.
 - ``grid``: evenly spaced points in a coarse-to-fine order (1/2, then 1/4 and 3/4, ...).
 - ``cmaes``: CMA-ES (pycma) on the measured chi2 of each run, generation by generation; its
   answer is the distribution's mean (one parameter searched beside an idle second coordinate:
@@ -32,8 +33,8 @@ import numpy as np
 
 #: chi2 rise that bounds the answer's interval, by the number of parameters (1 sigma)
 DELTA_CHI2 = {1: 1.0, 2: 2.30}
-KAPPA = 2.0  # optimism of the gp proposals, in surrogate standard deviations
 MIN_SEPARATION = 0.1  # of the unit box, between the points of one round
+REPEAT_SEPARATION = 0.01  # of the unit box, from a point already run (runs there are other fills)
 
 
 @dataclass
@@ -183,26 +184,31 @@ class Search:
         if len(first) == n or sur is None:
             return first
         n -= len(first)
-        preds = [s.predict(self.cand) for s in sur]
-        opt = np.zeros(len(self.cand))
+        c2, preds = self.chi2(sur, self.cand)
         spread = np.zeros(len(self.cand))
-        for (m, sd), (t, e) in zip(preds, self.targets):
-            opt += np.maximum(np.abs(m - t) - KAPPA * sd, 0.0) ** 2 / e**2
+        for (_, sd), (_, e) in zip(preds, self.targets):
             spread += sd / e
+        plausible = c2 <= c2.min() + DELTA_CHI2[self.k]
         done = [unit(e.x, self.lows, self.highs) for e in evals]
         chosen: list[np.ndarray] = [unit(x, self.lows, self.highs) for x in first]
         for _ in range(n):
             far = np.ones(len(self.cand), dtype=bool)
-            for p in [*chosen, *done]:
-                far &= np.linalg.norm(self.cand - p, axis=1) >= (MIN_SEPARATION if chosen else 0.02)
+            for p in done:
+                far &= np.linalg.norm(self.cand - p, axis=1) >= REPEAT_SEPARATION
+            for p in chosen:
+                far &= np.linalg.norm(self.cand - p, axis=1) >= MIN_SEPARATION
             if not far.any():
                 break
-            score = np.where(far, opt, np.inf)
-            best = score.min()
-            ties = far & (score <= best + 1e-9)
-            pick = int(np.argmax(np.where(ties, spread, -np.inf)))
+            if not chosen and not first:
+                # where the answer most likely is: there a run narrows the interval most
+                pick = int(np.argmin(np.where(far, c2, np.inf)))
+            elif (far & plausible).any():
+                # then the most uncertain of what is still plausible
+                pick = int(np.argmax(np.where(far & plausible, spread, -np.inf)))
+            else:  # the plausible region is narrower than the points' spacing: next to the answer
+                pick = int(np.argmin(np.where(far, c2, np.inf)))
             chosen.append(self.cand[pick])
-        return [tuple(from_unit(u, self.lows, self.highs).tolist()) for u in chosen]
+        return first + [tuple(from_unit(u, self.lows, self.highs).tolist()) for u in chosen[len(first):]]
 
     def propose_grid(self, evals: Sequence[Evaluation], n: int, budget: int) -> list[tuple[float, ...]]:
         order = grid_order(self.k, budget)
