@@ -29,9 +29,18 @@ $(VENV)/.installed: pyproject.toml
 	@$(PY) -m pip install -q -e '.[lammps,test]' > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@
 
-demo: setup ## run the small default hopper and tumbler scenes and print their headline numbers
-	$(GRANFLOW) run inputs/hopper.yaml --out $(RUNS) --np $(NP)
-	$(GRANFLOW) run inputs/tumbler.yaml --out $(RUNS) --np $(NP)
+demo: setup ## run the small default hopper and tumbler scenes (side by side where there are cores) and print their numbers
+	@mkdir -p $(RUNS)
+	@if [ $$(( $$(nproc) / $(NP) )) -ge 2 ]; then \
+	  echo "== the default hopper and drum side by side, $(NP) rank(s) each (about 2.5 min on 2 cores)"; \
+	  $(GRANFLOW) run inputs/hopper.yaml --out $(RUNS) --np $(NP) --quiet > $(RUNS)/demo-hopper.txt 2>&1 & h=$$!; \
+	  $(GRANFLOW) run inputs/tumbler.yaml --out $(RUNS) --np $(NP) --quiet > $(RUNS)/demo-tumbler.txt 2>&1 & t=$$!; \
+	  wait $$h; rh=$$?; wait $$t; rt=$$?; cat $(RUNS)/demo-hopper.txt $(RUNS)/demo-tumbler.txt; \
+	  [ $$rh -eq 0 ] && [ $$rt -eq 0 ]; \
+	else \
+	  $(GRANFLOW) run inputs/hopper.yaml --out $(RUNS) --np $(NP) && \
+	  $(GRANFLOW) run inputs/tumbler.yaml --out $(RUNS) --np $(NP); \
+	fi
 
 test: setup ## run the test suite (real engines on tiny scenes; every part required, none skipped)
 	GRANFLOW_REQUIRE_ALL=1 $(VENV)/bin/pytest -q
@@ -57,8 +66,8 @@ bench-size: setup ## cost against size: one hopper family, 5 000 to 100 000 part
 bench-early: setup ## how honest an early-stopped hopper's error bar is: known-rate and recorded tables, analysis only (~2 min) -> benchmarks/results/early_stop_calibration.*
 	$(PY) -m benchmarks.early_stop_calibration
 
-bench-reader: setup ## dump-reader speed and memory against pandas and MDAnalysis -> benchmarks/results/dump_reader.*
-	@$(PY) -m pip install -q MDAnalysis
+bench-reader: setup ## dump-reader speed, CPU and memory against OVITO, pandas and MDAnalysis (plain and gzip) -> benchmarks/results/dump_reader.*
+	@$(PY) -m pip install -q MDAnalysis ovito
 	$(PY) -m benchmarks.bench_dump_reader --size-mb 200
 
 bench-window: setup ## the steady-window search with and without bridging on the default-hopper tables under runs/ (analysis only, seconds) -> benchmarks/results/steady_window.md

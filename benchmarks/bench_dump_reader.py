@@ -1,15 +1,19 @@
 """Benchmark: read a large LAMMPS/LIGGGHTS ``dump custom`` file with granflow and with alternatives.
 
-    python -m benchmarks.bench_dump_reader [--size-mb 200] [--readers granflow,pandas,mdanalysis]
+    python -m benchmarks.bench_dump_reader [--size-mb 200] [--readers granflow,ovito,pandas,mdanalysis]
 
 Generates (once, cached in benchmarks/work/, gitignored) two dumps of at least
 ``--size-mb`` MB: one whose atom count changes from frame to frame (what DEM runs
 with insertion and discharge write) and one with a constant count (MDAnalysis'
-DumpReader requires a fixed atom count, so it is compared on that file only).
-Each reader runs in its own subprocess, reads every frame fully into numbers and
-reports wall time, MB/s, its peak RSS and the RSS it had after imports (so the
-difference is what reading cost), plus a checksum so all readers are seen to
-read the same numbers. Writes benchmarks/results/dump_reader.csv and .md.
+DumpReader requires a fixed atom count, so it is compared on that file only), and a
+gzip copy of each (level 6, what ``gzip`` does by default).
+Each reader runs in its own process, reads every frame fully into numbers and reports
+the whole process's wall time (start-up and imports included, as a user waits for it),
+the reading's own wall time, MB/s of the uncompressed text on the whole process, CPU
+(user and system, whole process), its peak RSS and the RSS it had after imports (so the
+difference is what reading cost), plus a checksum so all readers are seen to read the
+same numbers. Medians over ``--repeat`` interleaved runs. Writes
+benchmarks/results/dump_reader.csv and .md.
 """
 
 from __future__ import annotations
@@ -104,7 +108,8 @@ def read_pandas(path: str) -> tuple[int, int, float]:
     import pandas as pd
     frames = atoms = 0
     check = 0.0
-    with open(path) as fh:
+    import gzip
+    with (gzip.open(path, "rt") if path.endswith(".gz") else open(path)) as fh:
         while True:
             line = fh.readline()
             if not line:
@@ -137,7 +142,22 @@ def read_mdanalysis(path: str) -> tuple[int, int, float]:
     return frames, atoms, check
 
 
-READERS = {"granflow": read_granflow, "pandas": read_pandas, "mdanalysis": read_mdanalysis}
+def read_ovito(path: str) -> tuple[int, int, float]:
+    """OVITO's own LAMMPS dump importer (the ``ovito`` wheel), frame by frame."""
+    from ovito.io import import_file
+    pipeline = import_file(path)
+    frames = atoms = 0
+    check = 0.0
+    for f in range(pipeline.source.num_frames):
+        data = pipeline.compute(f)
+        frames += 1
+        if data.particles is not None and data.particles.count:
+            atoms += data.particles.count
+            check += float(np.asarray(data.particles.positions)[:, 0].astype(np.float64).sum())
+    return frames, atoms, check
+
+
+READERS = {"granflow": read_granflow, "ovito": read_ovito, "pandas": read_pandas, "mdanalysis": read_mdanalysis}
 
 
 def child(reader: str, path: str) -> None:
@@ -148,15 +168,18 @@ def child(reader: str, path: str) -> None:
         import granflow.analysis.dumps  # noqa: F401
     elif reader == "pandas":
         import pandas  # noqa: F401
+    elif reader == "ovito":
+        import ovito.io  # noqa: F401
     else:
         import MDAnalysis  # noqa: F401
     base = _rss_now_mb()
     t0 = time.perf_counter()
     frames, atoms, check = fn(path)
     wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    ru = resource.getrusage(resource.RUSAGE_SELF)
     print(json.dumps({"frames": frames, "atoms": atoms, "check": check, "wall_s": wall,
-                      "rss_after_import_mb": base, "peak_rss_mb": peak}))
+                      "rss_after_import_mb": base, "peak_rss_mb": ru.ru_maxrss / 1024.0,
+                      "user_s": ru.ru_utime, "sys_s": ru.ru_stime}))
 
 
 def _rss_now_mb() -> float:
@@ -170,12 +193,51 @@ def _rss_now_mb() -> float:
 # --------------------------------------------------------------------------- driver
 
 
+def gzipped(path: Path) -> Path:
+    """A gzip copy (level 6) of a generated dump, made once."""
+    gz = path.with_name(path.name + ".gz")
+    if not gz.exists() or gz.stat().st_mtime < path.stat().st_mtime:
+        import gzip
+        import shutil
+        tmp = gz.with_suffix(".part")
+        with open(path, "rb") as src, gzip.open(tmp, "wb", compresslevel=6) as dst:
+            shutil.copyfileobj(src, dst, 1 << 22)
+        tmp.rename(gz)
+    return gz
+
+
+def run_child(reader: str, path: Path, env: dict) -> dict:
+    """One reader in its own process; adds the whole process's wall time."""
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, __file__, "--child", reader, str(path)], capture_output=True,
+                          text=True, env=env)
+    process_s = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr.strip()[-1500:])
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    r["process_s"] = process_s
+    return r
+
+
+def median_run(runs: list[dict]) -> dict:
+    """The run of median whole-process time, with the largest peak RSS of all runs."""
+    runs = sorted(runs, key=lambda r: r["process_s"])
+    mid = dict(runs[(len(runs) - 1) // 2])
+    mid["peak_rss_mb"] = max(r["peak_rss_mb"] for r in runs)
+    return mid
+
+
+FIELDS = ["file", "reader", "status", "size_mb", "frames", "atoms", "process_s", "read_s", "mb_per_s", "user_s",
+          "sys_s", "peak_rss_mb", "read_rss_mb", "checksum_x"]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size-mb", type=float, default=200.0, help="minimum size of each generated dump [MB]")
-    ap.add_argument("--readers", default="granflow,pandas,mdanalysis")
-    ap.add_argument("--repeat", type=int, default=2,
-                    help="runs per reader, interleaved; the best wall time is kept (the cores are shared)")
+    ap.add_argument("--readers", default="granflow,ovito,pandas,mdanalysis")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per reader and file, interleaved; medians are reported (default 3)")
+    ap.add_argument("--no-gzip", action="store_true", help="leave out the gzip-compressed files")
     ap.add_argument("--child", nargs=2, metavar=("READER", "PATH"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -184,78 +246,82 @@ def main(argv: list[str] | None = None) -> int:
     WORK.mkdir(exist_ok=True)
     RESULTS.mkdir(exist_ok=True)
     t = time.perf_counter()
-    files = {
-        "variable": (WORK / "dump_variable.txt", ensure(WORK / "dump_variable.txt", args.size_mb, True)),
-        "constant": (WORK / "dump_constant.txt", ensure(WORK / "dump_constant.txt", args.size_mb, False)),
-    }
+    files: dict[str, tuple[Path, dict]] = {}
+    for label, variable in (("variable", True), ("constant", False)):
+        path = WORK / f"dump_{label}.txt"
+        meta = ensure(path, args.size_mb, variable)
+        files[label] = (path, meta)
+        if not args.no_gzip:
+            files[label + ".gz"] = (gzipped(path), meta)
     print(f"dumps ready in {time.perf_counter() - t:.1f} s", flush=True)
-    readers = args.readers.split(",")
+    readers = [r for r in args.readers.split(",") if r]
     rows = []
     env = dict(os.environ, PYTHONPATH=str(HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     for label, (path, meta) in files.items():
-        best: dict[str, dict] = {}
+        runs: dict[str, list[dict]] = {}
         failed: dict[str, str] = {}
         for _ in range(args.repeat):
             for reader in readers:
-                if reader == "mdanalysis" and meta["variable"]:
-                    continue  # MDAnalysis' DumpReader needs a fixed atom count
+                if reader == "mdanalysis" and (meta["variable"] or label.endswith(".gz")):
+                    continue  # MDAnalysis' DumpReader needs a fixed atom count; its slowest case is enough
                 if reader in failed:
                     continue
-                proc = subprocess.run([sys.executable, __file__, "--child", reader, str(path)], capture_output=True,
-                                      text=True, env=env)
-                if proc.returncode != 0:
-                    print(f"{reader} on {label}: failed\n{proc.stderr[-1500:]}", flush=True)
-                    failed[reader] = proc.stderr.strip()[-200:]
+                try:
+                    r = run_child(reader, path, env)
+                except RuntimeError as err:
+                    print(f"{reader} on {label}: failed\n{err}", flush=True)
+                    failed[reader] = str(err)[-200:]
                     continue
-                r = json.loads(proc.stdout.strip().splitlines()[-1])
-                print(label, reader, f"{r['wall_s']:.2f} s", flush=True)
-                if reader not in best or r["wall_s"] < best[reader]["wall_s"]:
-                    peak = max(r["peak_rss_mb"], best.get(reader, {}).get("peak_rss_mb", 0.0))
-                    best[reader] = dict(r, peak_rss_mb=peak)
+                print(label, reader, f"{r['process_s']:.2f} s", flush=True)
+                runs.setdefault(reader, []).append(r)
         for reader, msg in failed.items():
             rows.append({"file": label, "reader": reader, "status": "failed: " + msg})
         for reader in readers:
-            if reader not in best:
+            if reader not in runs:
                 continue
-            r = best[reader]
+            r = median_run(runs[reader])
             ok = r["frames"] == meta["frames"] and r["atoms"] == meta["atoms"]
-            row = {"file": label, "reader": reader, "status": "ok" if ok else "WRONG COUNTS",
-                   "size_mb": round(meta["bytes"] / 1e6, 1), "frames": r["frames"], "atoms": r["atoms"],
-                   "wall_s": round(r["wall_s"], 2), "mb_per_s": round(meta["bytes"] / 1e6 / r["wall_s"], 1),
-                   "peak_rss_mb": round(r["peak_rss_mb"], 1),
-                   "read_rss_mb": round(r["peak_rss_mb"] - r["rss_after_import_mb"], 1),
-                   "checksum_x": f"{r['check']:.6e}"}
-            rows.append(row)
-    fields = ["file", "reader", "status", "size_mb", "frames", "atoms", "wall_s", "mb_per_s", "peak_rss_mb",
-              "read_rss_mb", "checksum_x"]
+            rows.append({"file": label, "reader": reader, "status": "ok" if ok else "WRONG COUNTS",
+                         "size_mb": round(meta["bytes"] / 1e6, 1), "frames": r["frames"], "atoms": r["atoms"],
+                         "process_s": round(r["process_s"], 2), "read_s": round(r["wall_s"], 2),
+                         "mb_per_s": round(meta["bytes"] / 1e6 / r["process_s"], 1),
+                         "user_s": round(r["user_s"], 2), "sys_s": round(r["sys_s"], 2),
+                         "peak_rss_mb": round(r["peak_rss_mb"], 1),
+                         "read_rss_mb": round(r["peak_rss_mb"] - r["rss_after_import_mb"], 1),
+                         "checksum_x": f"{r['check']:.6e}"})
     with open(RESULTS / "dump_reader.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
         w.writeheader()
         for row in rows:
-            w.writerow({k: row.get(k, "") for k in fields})
+            w.writerow({k: row.get(k, "") for k in FIELDS})
     frame_mb = 40000 * 80 / 1e6
     md = [
         "# Dump reader benchmark",
         "",
-        f"`benchmarks/bench_dump_reader.py --size-mb {args.size_mb:g}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores shared with other work "
-        f"(load average {os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}.",
+        f"`python -m benchmarks.bench_dump_reader --size-mb {args.size_mb:g} --repeat {args.repeat}`, "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f} at the end), Python {platform.python_version()}.",
         "",
-        f"Best of {args.repeat} interleaved runs per reader. Every reader parses all frames into numbers (granflow: all 9 columns; pandas: a DataFrame of all "
-        "columns; MDAnalysis: positions). Each runs in its own process; `read RSS` = peak RSS minus RSS "
-        "after imports. The variable-count file has 15 000-40 000 atoms per frame and an empty frame now "
-        f"and then (largest frame about {frame_mb:.1f} MB of text); MDAnalysis' DumpReader requires a fixed atom "
-        "count, so it runs only on the constant-count file (30 000 atoms per frame).",
+        f"Medians of {args.repeat} interleaved runs per reader and file. Every reader parses all frames into numbers "
+        "(granflow: all 9 columns; OVITO: its particle properties; pandas: a DataFrame of all columns; MDAnalysis: "
+        "positions), each in its own process. `process s`: the whole process, start-up and imports included "
+        "(MB/s is the uncompressed text over it); `read s`: the reading alone; CPU is the whole process's; "
+        "`read RSS` = peak RSS minus RSS after imports. The variable-count file has 15 000-40 000 atoms per frame "
+        f"and an empty frame now and then (largest frame about {frame_mb:.1f} MB of text); `.gz`: the same file "
+        "gzip-compressed. MDAnalysis' DumpReader requires a fixed atom count, so it runs only on the plain "
+        "constant-count file (30 000 atoms per frame).",
         "",
-        "| file | reader | MB | frames | wall s | MB/s | peak RSS MB | read RSS MB | checksum(x) | status |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---|---|",
+        "| file | reader | MB | frames | process s | read s | MB/s | user s | sys s | peak RSS MB | read RSS MB "
+        "| checksum(x) | status |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|",
     ]
     for r in rows:
         if r.get("status", "").startswith("failed"):
-            md.append(f"| {r['file']} | {r['reader']} | | | | | | | | {r['status'][:60]} |")
+            md.append(f"| {r['file']} | {r['reader']} | | | | | | | | | | | {r['status'][:60]} |")
             continue
-        md.append(f"| {r['file']} | {r['reader']} | {r['size_mb']} | {r['frames']} | {r['wall_s']} | "
-                  f"{r['mb_per_s']} | {r['peak_rss_mb']} | {r['read_rss_mb']} | {r['checksum_x']} | {r['status']} |")
+        md.append(f"| {r['file']} | {r['reader']} | {r['size_mb']} | {r['frames']} | {r['process_s']} | "
+                  f"{r['read_s']} | {r['mb_per_s']} | {r['user_s']} | {r['sys_s']} | {r['peak_rss_mb']} | "
+                  f"{r['read_rss_mb']} | {r['checksum_x']} | {r['status']} |")
     md.append("")
     (RESULTS / "dump_reader.md").write_text("\n".join(md))
     print("\n".join(md))

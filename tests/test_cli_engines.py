@@ -48,3 +48,13 @@ def test_a_reader_that_goes_away_gets_no_error_line(tmp_path):
     err = proc.stderr.read()
     proc.wait(timeout=60)
     assert "Broken pipe" not in err and "Traceback" not in err and "BrokenPipeError" not in err
+
+
+def test_the_help_texts_constants_match_the_analysis():
+    """granflow.cli.analysis states two defaults without importing the analysis (start-up time)."""
+    from granflow.analysis.stopping import CHECK_ROWS
+    from granflow.cli import analysis
+    from granflow.kinds.hopper import DischargePhase
+
+    assert analysis.CHECK_ROWS_HELP == CHECK_ROWS
+    assert analysis.MIN_DURATION_HELP == DischargePhase.model_fields["min_duration"].default

@@ -264,3 +264,54 @@ def test_memory_of_index_is_small(tmp_path):
     raw = Path(p).read_bytes()[fi.data_start:fi.data_end]
     assert raw.count(b"\n") == 3
     assert_same(s[1], frames[1])
+
+
+# Frames of at least 1000 atoms go through the Arrow parser, on reading threads.
+BIG = (1500, 0, 2200, 1800, 1200, 2500)
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_large_frames_read_ahead_equal_sequential(tmp_path, gz):
+    frames = make_frames(counts=BIG, seed=4)
+    p = write_dump(tmp_path / ("big.gz" if gz else "big.txt"), frames, gz=gz)
+    seq = list(DumpSeries(p, workers=1))
+    par = list(DumpSeries(p, workers=3))
+    assert [f.natoms for f in par] == list(BIG)
+    for a, b, syn in zip(seq, par, frames):
+        assert_same(b, syn)
+        np.testing.assert_array_equal(a.data, b.data)
+    # a backwards jump in a gzip file reopens it; a stopped iteration leaves nothing open
+    s = DumpSeries(p)
+    assert s[3].natoms == 1800 and s[0].natoms == 1500
+    it = iter(s)
+    next(it)
+    it.close()
+    assert s._fh is None
+
+
+@pytest.mark.parametrize("trailing", [" \n", "\n"])
+def test_large_frame_with_or_without_trailing_space_and_nan(tmp_path, trailing):
+    fr = make_frames(counts=(1200,), seed=5)[0]
+    fr.data["vx"][7] = np.nan
+    text = frame_text(fr).replace(" \n", "\n").replace("\n", trailing)
+    text = text.replace(trailing, "\n", 1)  # header lines keep plain ends: only atom lines matter here
+    p = tmp_path / "nan.txt"
+    p.write_text(text)
+    got = DumpSeries(p)[0]
+    assert got.natoms == 1200 and np.isnan(got.column("vx")[7])
+    np.testing.assert_allclose(np.delete(got.column("vx"), 7), np.delete(fr.data["vx"], 7), atol=1e-9)
+
+
+def test_large_frame_error_comes_in_order_with_file_and_line(tmp_path):
+    text = "".join(frame_text(f) for f in make_frames(counts=(1100, 1300, 1000), seed=6))
+    lines = text.splitlines(keepends=True)
+    atoms = [i for i, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS")]
+    k = atoms[1] + 500
+    lines[k] = lines[k].replace(" ", " 1.0.0 ", 1)
+    p = tmp_path / "bad3"
+    p.write_text("".join(lines))
+    seen = []
+    with pytest.raises(DumpError, match=rf"bad3:{k + 1}: expected 8 values, got 9"):
+        for f in DumpSeries(p, workers=2):
+            seen.append(f.natoms)
+    assert seen == [1100]

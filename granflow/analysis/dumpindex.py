@@ -1,5 +1,11 @@
 """Indexing ``dump custom`` files: one scan finds every frame's header and the byte range of
 its atom block (plain or gzip), so that a frame is parsed only when it is asked for.
+
+The scan reads the file in large pieces into one reused buffer (``readinto``: no new memory
+per piece, so no page faults and few system calls), finds item lines with ``memchr`` (a
+search for the byte ``I``: atom lines hold none) and counts the lines of each atom block
+with numpy. A gzip file is inflated with :mod:`zlib` directly (:class:`GzipStream`), in
+large pieces, without the per-read copies and checksum pass of :mod:`gzip`.
 """
 
 from __future__ import annotations
@@ -7,26 +13,119 @@ from __future__ import annotations
 import gzip
 import os
 import warnings
+import zlib
 from dataclasses import dataclass
+
+import numpy as np
 
 from granflow.core.errors import DumpError
 
 from .frames import Box, FrameIndex
 
-__all__ = ["index_file", "open_binary"]
+__all__ = ["index_file", "open_binary", "open_stream", "is_gzip", "GzipStream"]
 
 _CHUNK = 1 << 22  # bytes read per step while indexing (4 MiB)
 _HEADER_CAP = 4096  # bytes kept of a non-ATOMS item's body
+_COUNT_STEP = 1 << 20  # newlines are counted with numpy in pieces of this size (cache-sized)
+_GZ_IN = 1 << 18  # compressed bytes fed to zlib per step
 PathLike = str | os.PathLike
+
+
+def is_gzip(path: str) -> bool:
+    """True if the file starts with the gzip magic bytes."""
+    with open(path, "rb") as fh:
+        return fh.read(2) == b"\x1f\x8b"
 
 
 def open_binary(path: str):
     """Open a dump for binary reading; gzip by magic bytes."""
-    with open(path, "rb") as fh:
-        magic = fh.read(2)
-    if magic == b"\x1f\x8b":
+    if is_gzip(path):
         return gzip.open(path, "rb")
     return open(path, "rb")
+
+
+class GzipStream:
+    """The decompressed bytes of a gzip file (all members, as :mod:`gzip` reads them), forward only.
+
+    ``readinto``/``read``/``skip`` advance ``pos`` (the offset in the decompressed stream).
+    A stream cut short raises EOFError and a damaged one zlib.error, as :mod:`gzip` would.
+    """
+
+    def __init__(self, path: str) -> None:
+        self._fh = open(path, "rb", buffering=0)
+        self._d = zlib.decompressobj(wbits=31)
+        self._in = b""  # compressed bytes to feed before reading more of the file
+        self._done = False
+        self.pos = 0
+
+    def _inflate(self, n: int) -> bytes:
+        """Up to ``n`` (> 0) decompressed bytes; b"" at the end of the last member."""
+        while not self._done:
+            d = self._d
+            if d.eof:  # a member ended: another may follow (zero padding between is skipped)
+                rest = d.unused_data.lstrip(b"\x00")
+                while not rest:
+                    more = self._fh.read(_GZ_IN)
+                    if not more:
+                        self._done = True
+                        return b""
+                    rest = more.lstrip(b"\x00")
+                self._d = zlib.decompressobj(wbits=31)
+                self._in = rest
+                continue
+            if self._in:
+                data, self._in = self._in, b""
+            elif d.unconsumed_tail:
+                data = d.unconsumed_tail
+            else:
+                data = self._fh.read(_GZ_IN)
+            out = d.decompress(data, n)
+            if out:
+                self.pos += len(out)
+                return out
+            if not data and not d.eof:
+                raise EOFError("Compressed file ended before the end-of-stream marker was reached")
+        return b""
+
+    def readinto(self, buf) -> int:
+        mv = memoryview(buf)
+        out = self._inflate(len(mv))
+        mv[:len(out)] = out
+        return len(out)
+
+    def read(self, n: int) -> bytes:
+        """Exactly ``n`` bytes, fewer only at the end of the stream."""
+        parts = []
+        while n > 0:
+            out = self._inflate(n)
+            if not out:
+                break
+            parts.append(out)
+            n -= len(out)
+        return parts[0] if len(parts) == 1 else b"".join(parts)
+
+    def skip(self, n: int) -> None:
+        while n > 0:
+            out = self._inflate(min(n, _CHUNK))
+            if not out:
+                break
+            n -= len(out)
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> "GzipStream":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def open_stream(path: str):
+    """A raw stream with ``readinto`` over the dump's (decompressed) bytes."""
+    if is_gzip(path):
+        return GzipStream(path)
+    return open(path, "rb", buffering=0)
 
 
 @dataclass
@@ -42,66 +141,106 @@ class _Item:
     body: bytes = b""
 
 
+class _Counter:
+    """Newlines in a range of a buffer: bytearray.count for short ranges, numpy (SIMD) for long."""
+
+    def __init__(self, buf: bytearray) -> None:
+        self.buf = buf
+        self.arr = np.frombuffer(buf, dtype=np.uint8)
+        self.tmp = np.empty(_COUNT_STEP, dtype=bool)
+
+    def count(self, s: int, e: int) -> int:
+        if e - s < 4096:
+            return self.buf.count(b"\n", s, e)
+        arr, tmp, total = self.arr, self.tmp, 0
+        for i in range(s, e, _COUNT_STEP):
+            j = min(i + _COUNT_STEP, e)
+            o = tmp[:j - i]
+            np.equal(arr[i:j], 10, out=o)
+            total += int(np.count_nonzero(o))
+        return total
+
+
+def _find_item(buf: bytearray, s: int, e: int) -> int:
+    """Offset of the first b"\\nITEM:" in buf[s:e], or -1: memchr for 'I', then a check."""
+    while True:
+        j = buf.find(b"I", s + 1, e)
+        if j < 0:
+            return -1
+        if buf[j - 1] == 10 and buf.startswith(b"ITEM:", j, e):
+            return j - 1
+        s = j
+
+
 def _scan_items(fh, path: str) -> list[_Item]:
-    """Scan a binary stream for ``ITEM:`` lines; count the lines of each item's body."""
+    """Scan a binary stream (``readinto``) for ``ITEM:`` lines; count the lines of each item's body."""
     items: list[_Item] = []
     base = 0  # absolute offset of buf[0]; buf always starts at a line start
     ln = 1  # line number of buf[0]
-    carry = b""
     first = True
     cur: _Item | None = None
-    while True:
-        chunk = fh.read(_CHUNK)
-        eof = not chunk
-        buf = carry + chunk
-        if first and (buf or eof):
-            if buf.lstrip()[:5] != b"ITEM:":
-                head = buf[:80].split(b"\n", 1)[0]
+    buf = bytearray(max(_CHUNK, 16))
+    counter = _Counter(buf)
+    n = 0  # valid bytes in buf
+    eof = False
+    while not eof:
+        if n == len(buf):  # a line longer than the buffer: grow it
+            buf = buf + bytearray(len(buf))
+            counter = _Counter(buf)
+        got = fh.readinto(memoryview(buf)[n:min(len(buf), n + max(_CHUNK, 1))])
+        eof = not got
+        n += got or 0
+        if first:
+            head = bytes(buf[:n]).lstrip()
+            if len(head) < 5 and not eof:
+                continue
+            if head[:5] != b"ITEM:":
+                head = bytes(buf[:min(n, 80)]).split(b"\n", 1)[0]
                 try:
                     shown = repr(head.decode("ascii"))
                 except UnicodeDecodeError:
                     shown = "binary data"
-                if not buf.strip():
+                if not bytes(buf[:n]).strip():
                     shown = "an empty file"
                 raise DumpError(f"{path}:1: not a LAMMPS/LIGGGHTS dump file (expected 'ITEM: TIMESTEP', got {shown})")
             first = False
-        end = len(buf) if eof else buf.rfind(b"\n") + 1
+        end = n if eof else buf.rfind(b"\n", 0, n) + 1
         if end == 0 and not eof:  # no complete line yet: read more
-            carry = buf
             continue
         pos = 0
         while pos < end:
-            if pos == 0 and buf.startswith(b"ITEM:"):
+            if pos == 0 and buf.startswith(b"ITEM:", 0, end):
                 nxt = 0
             else:
-                j = buf.find(b"\nITEM:", max(pos - 1, 0), end)
+                j = _find_item(buf, max(pos - 1, 0), end)
                 nxt = j + 1 if j >= 0 else -1
             seg_end = nxt if nxt >= 0 else end
             if seg_end > pos:
-                n = buf.count(b"\n", pos, seg_end)
+                k = counter.count(pos, seg_end)
                 if cur is not None:
-                    cur.newlines += n
+                    cur.newlines += k
                     if eof and nxt < 0:
-                        cur.tail = bool(buf[buf.rfind(b"\n", pos, seg_end) + 1 if n else pos:seg_end].strip())
+                        last = buf.rfind(b"\n", pos, seg_end) + 1 if k else pos
+                        cur.tail = bool(bytes(buf[last:seg_end]).strip())
                     if not cur.name.startswith("ATOMS") and len(cur.body) < _HEADER_CAP:
-                        cur.body += buf[pos:min(seg_end, pos + _HEADER_CAP)]
-                ln += n
+                        cur.body += bytes(buf[pos:min(seg_end, pos + _HEADER_CAP)])
+                ln += k
             if nxt < 0:
                 break
             le = buf.find(b"\n", nxt, end)
             le = end if le < 0 else le
             if cur is not None:
                 cur.body_end = base + nxt
-            name = buf[nxt + 5:le].decode("ascii", "replace").strip()
+            name = bytes(buf[nxt + 5:le]).decode("ascii", "replace").strip()
             cur = _Item(name=name, offset=base + nxt, line=ln, body_start=base + min(le + 1, end), cut=le >= end)
             items.append(cur)
             if le < end:
                 ln += 1
             pos = le + 1
         base += end
-        carry = buf[end:]
-        if eof:
-            break
+        if end:
+            buf[:n - end] = buf[end:n]
+            n -= end
     if cur is not None:
         cur.body_end = base
     return items
@@ -166,13 +305,13 @@ def index_file(path: PathLike) -> list[FrameIndex]:
     """
     path = str(path)
     try:
-        fh = open_binary(path)
+        fh = open_stream(path)
     except OSError as err:
         raise DumpError(f"{path}: cannot open dump file: {err.strerror or err}") from None
     try:
         with fh:
             items = _scan_items(fh, path)
-    except (OSError, EOFError, gzip.BadGzipFile) as err:
+    except (OSError, EOFError, gzip.BadGzipFile, zlib.error) as err:
         raise DumpError(f"{path}: cannot read dump file: {err}") from None
     frames: list[FrameIndex] = []
     pending: dict[str, _Item] = {}

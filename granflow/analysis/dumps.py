@@ -25,20 +25,57 @@ import glob
 import io
 import os
 import warnings
+from collections import deque
 from typing import Iterable, Iterator, Sequence
 
 import numpy as np
-import pandas as pd
 
 from granflow.core.errors import DumpError
 
-from .dumpindex import index_file, open_binary
+from .dumpindex import GzipStream, index_file, is_gzip
 from .frames import Box, Frame, FrameIndex, normalise
 
 __all__ = ["Box", "Frame", "FrameIndex", "DumpSeries", "read_frames", "index_file", "expand_paths"]
 
-_SMALL_FRAME = 1000  # atoms below which numpy parses the block instead of pandas
+_SMALL_FRAME = 1000  # atoms below which numpy parses the block (least fixed cost, measured)
 PathLike = str | os.PathLike
+
+
+def _default_workers() -> int:
+    """Parsing threads: the cores this process may use, at most 4 (more gain nothing, measured)."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        n = os.cpu_count() or 1
+    return max(1, min(4, n))
+
+
+def _parse_arrow(raw: bytes, ncol: int) -> np.ndarray | None:
+    """Single-space separated lines (what LAMMPS and LIGGGHTS write, a trailing space or not)
+    parsed by Arrow's CSV reader in C++, without the GIL: None if the block is not of that form."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    eol = raw.find(b"\n")
+    trailing = raw[eol - 1:eol] == b" " if eol > 0 else raw.endswith(b" ")
+    names = [str(i) for i in range(ncol + trailing)]
+    try:
+        table = pcsv.read_csv(
+            pa.BufferReader(raw),
+            read_options=pcsv.ReadOptions(column_names=names, use_threads=False, block_size=max(1 << 20, len(raw) + 1)),
+            parse_options=pcsv.ParseOptions(delimiter=" ", quote_char=False, double_quote=False),
+            convert_options=pcsv.ConvertOptions(include_columns=names[:ncol], check_utf8=False, null_values=[],
+                                                column_types={k: pa.float64() for k in names[:ncol]}),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
+        return None
+    out = np.empty((table.num_rows, ncol), dtype=np.float64)
+    for k in range(ncol):
+        col = table.column(k)
+        if col.null_count:
+            return None
+        out[:, k] = col.to_numpy()
+    return out
 
 
 def _parse_block(raw: bytes, ncol: int, natoms: int, where: str, first_line: int) -> np.ndarray:
@@ -46,7 +83,6 @@ def _parse_block(raw: bytes, ncol: int, natoms: int, where: str, first_line: int
     if natoms == 0:
         return np.empty((0, ncol), dtype=np.float64)
     if natoms < _SMALL_FRAME:
-        # Small blocks: numpy's text parser has far less fixed overhead than pandas (measured).
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             try:
@@ -55,16 +91,12 @@ def _parse_block(raw: bytes, ncol: int, natoms: int, where: str, first_line: int
                 flat = None
         if flat is not None and flat.size == natoms * ncol:
             return flat.reshape(natoms, ncol)
+    arr = _parse_arrow(raw, ncol)
+    if arr is not None and arr.shape == (natoms, ncol):
+        return arr
+    import pandas as pd  # padded formats (dump_modify format) only
+
     try:
-        # Fast path: single-space separated, optional trailing space (what LAMMPS writes).
-        arr = pd.read_csv(io.BytesIO(raw), sep=" ", header=None, engine="c", usecols=range(ncol),
-                          dtype=np.float64, na_filter=False).to_numpy()
-        if arr.shape == (natoms, ncol):
-            return arr
-    except (ValueError, pd.errors.ParserError, IndexError):
-        pass
-    try:
-        # Any whitespace (padded formats from dump_modify format).
         df = pd.read_csv(io.BytesIO(raw), sep=r"\s+", header=None, engine="c", dtype=np.float64)
         if df.shape == (natoms, ncol):
             return df.to_numpy()
@@ -80,7 +112,6 @@ def _parse_block(raw: bytes, ncol: int, natoms: int, where: str, first_line: int
         except ValueError:
             raise DumpError(f"{where}:{first_line + k}: non-numeric value in atom line: {line.strip()[:60]!r}") from None
     raise DumpError(f"{where}:{first_line}: could not parse the atom block")
-
 
 
 def expand_paths(paths: PathLike | Iterable[PathLike]) -> list[str]:
@@ -111,9 +142,11 @@ class DumpSeries:
     """
 
     def __init__(self, paths: PathLike | Iterable[PathLike], columns: Sequence[str] | None = None,
-                 progress: bool = False, *, _index: list[FrameIndex] | None = None) -> None:
+                 progress: bool = False, *, workers: int | None = None,
+                 _index: list[FrameIndex] | None = None) -> None:
         self.columns = tuple(columns) if columns is not None else None
         self.progress = progress
+        self.workers = workers
         if _index is not None:
             self._index = _index
         else:
@@ -146,7 +179,7 @@ class DumpSeries:
 
     def __getitem__(self, key: int | slice) -> "Frame | DumpSeries":
         if isinstance(key, slice):
-            return DumpSeries([], self.columns, self.progress, _index=self._index[key])
+            return DumpSeries([], self.columns, self.progress, workers=self.workers, _index=self._index[key])
         n = len(self._index)
         k = key + n if key < 0 else key
         if not 0 <= k < n:
@@ -157,34 +190,85 @@ class DumpSeries:
         return self.iter()
 
     def iter(self, start: int | None = None, stop: int | None = None, step: int | None = None) -> Iterator[Frame]:
-        """Frames ``start:stop:step``, one at a time (tqdm progress bar if ``progress``)."""
+        """Frames ``start:stop:step``, one at a time (tqdm progress bar if ``progress``).
+
+        Frames are parsed ahead on ``workers`` threads (the parsers release the GIL) while this
+        thread reads the next blocks; at most ``2 * workers`` frames are held at once.
+        """
         sel = self._index[slice(start, stop, step)]
-        it: Iterable[FrameIndex] = sel
+        bar = None
         if self.progress:
             from tqdm import tqdm
-            it = tqdm(sel, total=len(sel), unit="frame", desc="reading dump")
+            bar = tqdm(total=len(sel), unit="frame", desc="reading dump")
+        workers = self.workers if self.workers is not None else _default_workers()
         try:
-            for fi in it:
-                yield self._read(fi)
+            if workers <= 1 or len(sel) < 2:
+                for fi in sel:
+                    yield self._read(fi)
+                    if bar is not None:
+                        bar.update()
+                return
+            from concurrent.futures import Future, ThreadPoolExecutor
+
+            with ThreadPoolExecutor(workers, thread_name_prefix="granflow-dump") as pool:
+                pending: deque = deque()
+                todo = iter(sel)
+
+                def submit(fi: FrameIndex) -> None:
+                    try:
+                        raw = self._raw(fi) if fi.natoms else b""
+                    except DumpError as err:  # raised in order, when its frame is reached
+                        fut: Future = Future()
+                        fut.set_exception(err)
+                        pending.append(fut)
+                        return
+                    pending.append(pool.submit(self._parse, fi, raw))
+
+                try:
+                    for fi in todo:
+                        submit(fi)
+                        if len(pending) >= 2 * workers:
+                            break
+                    while pending:
+                        frame = pending.popleft().result()
+                        fi = next(todo, None)
+                        if fi is not None:
+                            submit(fi)
+                        yield frame
+                        if bar is not None:
+                            bar.update()
+                finally:
+                    for fut in pending:
+                        fut.cancel()
         finally:
+            if bar is not None:
+                bar.close()
             self.close()
 
     def _raw(self, fi: FrameIndex) -> bytes:
-        if self._fh_path != fi.path:
-            self.close()
-            self._fh = open_binary(fi.path)
-            self._fh_path = fi.path
+        """The atom block's bytes; a gzip file is read forward (reopened only to go back)."""
         fh = self._fh
-        fh.seek(fi.data_start)
-        raw = fh.read(fi.data_end - fi.data_start)
-        if len(raw) != fi.data_end - fi.data_start:
+        if self._fh_path != fi.path or (isinstance(fh, GzipStream) and fh.pos > fi.data_start):
+            self.close()
+            fh = self._fh = GzipStream(fi.path) if is_gzip(fi.path) else open(fi.path, "rb")
+            self._fh_path = fi.path
+        size = fi.data_end - fi.data_start
+        if isinstance(fh, GzipStream):
+            fh.skip(fi.data_start - fh.pos)
+            raw = fh.read(size)
+        else:
+            fh.seek(fi.data_start)
+            raw = fh.read(size)
+        if len(raw) != size:
             raise DumpError(f"{fi.path}:{fi.data_line}: file changed since it was indexed (short read)")
         return raw
 
-    def _read(self, fi: FrameIndex) -> Frame:
-        raw = self._raw(fi) if fi.natoms else b""
+    def _parse(self, fi: FrameIndex, raw: bytes) -> Frame:
         data = _parse_block(raw, len(fi.columns), fi.natoms, fi.path, fi.data_line)
         return normalise(fi, data, self.columns)
+
+    def _read(self, fi: FrameIndex) -> Frame:
+        return self._parse(fi, self._raw(fi) if fi.natoms else b"")
 
     def close(self) -> None:
         """Close the file handle kept open between reads."""

@@ -6,12 +6,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-import pandas as pd
 
 from granflow.core.errors import DumpError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Box", "FrameIndex", "Frame", "normalise"]
 
@@ -125,6 +127,8 @@ class Frame:
 
     def to_pandas(self) -> pd.DataFrame:
         """The frame as a DataFrame; integer-valued id/type-like columns become int64."""
+        import pandas as pd  # only here: pandas costs half a second to import
+
         df = pd.DataFrame(self.data, columns=list(self.columns))
         for name in self.columns:
             if name in _INT_COLUMNS:

@@ -6,9 +6,12 @@ import argparse
 import json
 import sys
 
-from granflow.analysis.stopping import CHECK_ROWS
 from granflow.core.errors import AnalysisError, DumpError
-from granflow.kinds.hopper import DischargePhase
+
+#: granflow.analysis.stopping.CHECK_ROWS and run.discharge.min_duration's default, for the help
+#: text without importing the analysis (tests/test_cli_engines.py checks they agree)
+CHECK_ROWS_HELP = 10
+MIN_DURATION_HELP = 0.3
 
 __all__ = ["register", "cmd_flowrate", "cmd_repose"]
 
@@ -37,10 +40,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="massflow table of a run stopped early at discharge time T [s] (its manifest's "
                          "early_stop.until_s): only the rows up to T, from the flow's onset, as granflow "
                          "analyses such a run, its error pooled over the early-stop checks up to T")
-    first = DischargePhase.model_fields["min_duration"].default
+    first = MIN_DURATION_HELP
     sp.add_argument("--checks-from", type=float, metavar="S", default=first,
                     help="with --until: discharge time [s] of the first early-stop check, the scene's "
-                         f"run.discharge.min_duration (default {first:g}); checks follow every {CHECK_ROWS} rows")
+                         f"run.discharge.min_duration (default {first:g}); checks follow every {CHECK_ROWS_HELP} rows")
     sp.add_argument("--json", action="store_true", help="print the result as JSON")
     sp.add_argument("--progress", action="store_true", help="show a progress bar while reading dumps")
     sp.set_defaults(func=cmd_flowrate)
@@ -97,6 +100,8 @@ def stopped_rate(path: str, until: float, first: float, **kw):
         raise AnalysisError("give a window or the time the run was stopped (--until), not both")
     tab = read_massflow(path)
     ri = float(np.median(np.diff(tab.time)))
+    from granflow.kinds.hopper import DischargePhase
+
     run = DischargePhase(min_duration=first, record_interval=ri)
     return hopper_answer(tab.time, tab.mass, tab.count, until, run, source=tab.source)
 

@@ -9,7 +9,6 @@ import json
 import shutil
 from pathlib import Path
 
-import meshio
 import numpy as np
 
 from granflow.core.errors import RenderError
@@ -23,6 +22,8 @@ MESHES_JSON = "meshes.json"
 
 def write_stl(mesh: Mesh, path: Path) -> None:
     """Write an ASCII STL (LIGGGHTS reads ASCII STL), atomically."""
+    import meshio  # only when a mesh is written: a mesh-cache hit needs none of it (0.1-0.2 s to import)
+
     pts, tris = mesh
     path.parent.mkdir(parents=True, exist_ok=True)
     with replacing(path) as tmp:
