@@ -20,7 +20,7 @@ from granflow.run import rundir
 from granflow.core.errors import RunDirError
 from granflow.engines.logwatch import LogFollower
 from granflow.analysis.massflow import read_massflow
-from granflow.run.pipeline import run_dir_for, run_scene
+from granflow.run.pipeline import EngineWarning, run_dir_for, run_scene
 from granflow.run.status import status_of
 from granflow.kinds.tumbler import spinup_split
 from granflow.scene.plan import make_plan
@@ -111,6 +111,29 @@ def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_p
     w, e = r.results["mass_rate_kg_s"], r.results["mass_rate_stderr_kg_s"]
     assert abs(w - ref.results["mass_rate_kg_s"]) <= e
     assert rundir.verify(d) == []
+
+
+def test_a_settled_bed_cut_short_by_a_crash_is_not_resumed_over(tmp_path, tiny_runs):
+    """The chaos soak's sequence (benchmarks/chaos.py, seed 1): the engine killed in the
+    discharge and settled.dump, written before the checkpoint, cut in the middle of a line.
+    A resume would keep the cut bed and fail its analysis on every re-run; the run starts
+    again instead, the cut attempt kept, and the answer is the uninterrupted run's."""
+    ref = tiny_runs["hopper"]
+    scene_file = SCENES / "tiny_hopper.yaml"
+    out = tmp_path / "runs"
+    d = run_dir_for(load_scene(scene_file), out)
+    proc = start_run(scene_file, out)
+    kill_engine_at(proc, d, "GRANFLOW RESTART discharge")
+    settled = d / "settled.dump"
+    size = settled.stat().st_size
+    with open(settled, "r+b") as fh:
+        fh.truncate(size * 2 // 3)
+    with pytest.warns(EngineWarning, match=r"cannot resume .*settled.dump.*running it again from the start"):
+        r = run_scene(load_scene(scene_file), out, progress=False)
+    assert r.manifest["resumed_from"] == []
+    assert r.results["mass_rate_kg_s"] == ref.results["mass_rate_kg_s"]  # a fresh run: bit for bit
+    assert rundir.verify(d) == []
+    assert list((out / "superseded").iterdir())  # the cut attempt is kept, not deleted
 
 
 def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path):

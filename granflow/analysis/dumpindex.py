@@ -22,7 +22,7 @@ from granflow.core.errors import DumpError
 
 from .frames import Box, FrameIndex
 
-__all__ = ["index_file", "open_binary", "open_stream", "is_gzip", "GzipStream"]
+__all__ = ["index_file", "open_binary", "open_stream", "is_gzip", "GzipStream", "dump_damage"]
 
 _CHUNK = 1 << 22  # bytes read per step while indexing (4 MiB)
 _HEADER_CAP = 4096  # bytes kept of a non-ATOMS item's body
@@ -374,3 +374,19 @@ def index_file(path: PathLike) -> list[FrameIndex]:
         warnings.warn(f"{path}: truncated last frame skipped ({truncated})", stacklevel=2)
     return frames
 
+
+
+def dump_damage(path: PathLike) -> str | None:
+    """Why a dump file is not whole (cut short, unreadable, no complete frame), or None.
+    Not for use beside reading threads: it records warnings (a process-wide setting)."""
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            frames = index_file(path)
+    except DumpError as err:
+        return str(err)
+    if caught:
+        return str(caught[0].message)
+    if not frames:
+        return f"{path}: no complete frame"
+    return None

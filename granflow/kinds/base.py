@@ -204,6 +204,24 @@ class Kind(ABC):
     def cut_outputs(self, run_dir: Path, plan: Any, ctx: dict[str, Any], step: int) -> None:
         """Remove what the outputs hold after the checkpoint at ``step`` (written again)."""
 
+    def damaged_outputs(self, run_dir: Path, step: int) -> list[str]:
+        """The dump files a resume from the checkpoint at ``step`` would keep as they are
+        (written before it) that are cut short or unreadable, each with why: a crash of the
+        node, not of the engine, can leave one so, and a resume would analyse it."""
+        from granflow.analysis.dumpindex import dump_damage
+
+        bad = []
+        for name in self.output_files(run_dir):
+            if ".dump" not in name:
+                continue
+            parts = Path(name).name.split(".")
+            if len(parts) > 2 and parts[1].isdigit() and int(parts[1]) >= step:
+                continue  # a frame at or after the checkpoint: cut and written again
+            why = dump_damage(run_dir / name)
+            if why:
+                bad.append(f"{name} ({why.split(': ', 1)[-1]})")
+        return bad
+
     def progress(self, scene: Any, plan: Any, step: int, phase: str,
                  since: Callable[[str], int | None]) -> tuple[str | None, int | None]:
         """(where the run is, steps left) in its measuring phases; (None, None) elsewhere.

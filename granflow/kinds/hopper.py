@@ -21,6 +21,7 @@ from granflow.analysis.dumps import read_frames
 from granflow.analysis.flowrate import flowrate_from_massflow
 from granflow.analysis.massflow import read_massflow
 from granflow.analysis.stopping import HopperChecks, hopper_answer
+from granflow.core.errors import AnalysisError
 from granflow.core.fields import NonNegative, Positive, Strict, added
 
 from .base import (FRAME_DIR, FRAMES, PACKING_FRACTION, Common, Fail, Kind, Setup, StopWatch, Warn, cut_frames,
@@ -219,7 +220,10 @@ class HopperKind(Kind):
 
     def analyse(self, scene: Any, plan: Any, run_dir: Path, early_stop: dict | None) -> dict[str, Any]:
         geo = scene.geometry
-        frame = next(iter(read_frames(run_dir / SETTLED)))
+        frame = next(iter(read_frames(run_dir / SETTLED)), None)
+        if frame is None:
+            raise AnalysisError(f"{run_dir / SETTLED}: holds no complete frame of the settled bed "
+                                "(cut short); run the scene again from the start (move the run directory away)")
         bulk = auto_bulk_density(frame, axis_center=(0.0, 0.0), silo_radius=geo.silo_diameter / 2,
                                  density=scene.material.density, z_floor=geo.cone_height)
         until_s = (early_stop or {}).get("until_s")

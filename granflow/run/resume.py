@@ -155,6 +155,9 @@ def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
 def prepare(scene: Scene, plan: Plan, run_dir: Path, ck: Checkpoint, log_name: str) -> dict:
     """Keep the old log, cut outputs back to the checkpoint; returns the deck's ``resume`` context."""
     ctx = resume_context(scene, plan, ck)  # raises CannotResume before anything is touched
+    damaged = scene.kind.damaged_outputs(run_dir, ck.step)
+    if damaged:
+        raise CannotResume(f"an output written before the checkpoint is damaged: {damaged[0]}")
     cur = run_dir / log_name
     if cur.exists():
         cur.rename(run_dir / _part_name(log_name, ck.parts + 1))
