@@ -166,6 +166,7 @@ def child(reader: str, path: str) -> None:
     # import what the reader needs before the baseline RSS is taken
     if reader == "granflow":
         import granflow.analysis.dumps  # noqa: F401
+        import pyarrow.csv  # noqa: F401  (imported by the first large frame: an import, like the others here)
     elif reader == "pandas":
         import pandas  # noqa: F401
     elif reader == "ovito":
