@@ -10,7 +10,7 @@ NP    ?= 1
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
-.PHONY: setup demo test hopper tumbler drum pile calibrate calibrate-bench report crosscheck bench bench-quick bench-stiff bench-size bench-early bench-reader bench-window figures stability status clean help
+.PHONY: setup demo test hopper tumbler drum pile calibrate calibrate-bench report crosscheck bench bench-quick bench-stiff bench-size bench-early bench-reader bench-overhead bench-window chaos figures stability status clean help
 
 help:   ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/'
@@ -69,6 +69,12 @@ bench-early: setup ## how honest an early-stopped hopper's error bar is: known-r
 bench-reader: setup ## dump-reader speed, CPU and memory against OVITO, pandas and MDAnalysis (plain and gzip) -> benchmarks/results/dump_reader.*
 	@$(PY) -m pip install -q MDAnalysis ovito
 	$(PY) -m benchmarks.bench_dump_reader --size-mb 200
+
+bench-overhead: setup ## granflow's own time per run (start-up, rendering, following, analysis) against the bare engine on the same deck -> benchmarks/results/overhead.*
+	$(PY) -m benchmarks.overhead --repeats 3 --defaults
+
+chaos: setup ## chaos soak: 50 faults at random moments in real sweeps of every kind on both engines, locally and on a one-node Slurm (as root); results kept, answers compared -> benchmarks/results/chaos.*
+	$(PY) -m benchmarks.chaos --seed 1 --faults 50
 
 bench-window: setup ## the steady-window search with and without bridging on the default-hopper tables under runs/ (analysis only, seconds) -> benchmarks/results/steady_window.md
 	$(PY) -m benchmarks.steady_window

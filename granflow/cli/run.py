@@ -49,12 +49,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from granflow.core.processes import process_age_s
     from granflow.run.pipeline import run_scene
     from granflow.run.results import headline
 
     scene = load(args)
     res = run_scene(scene, Path(args.out), np=args.np, progress=not args.quiet and sys.stderr.isatty(),
-                    timeout=args.time_limit)
+                    timeout=args.time_limit, startup_s=process_age_s())
     if args.json:
         print(json.dumps({"run_dir": str(res.run_dir), "reused": res.reused, "results": res.results}, indent=2))
     else:

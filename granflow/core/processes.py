@@ -95,3 +95,15 @@ def engines_in(run_dir: Path) -> list[int]:
         if int(pid) != os.getpid() and os.path.basename(argv0).startswith(ENGINE_PROGRAMS):
             found.append(int(pid))
     return found
+
+
+def process_age_s() -> float | None:
+    """Seconds since this process started (Linux: /proc; None elsewhere): the interpreter's
+    start-up and imports, when read at the start of the work."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        start_ticks = int(fields[19])  # field 22 of stat, counted after the command name
+        uptime = float(Path("/proc/uptime").read_text().split()[0])  # both since boot, 0.01 s resolution
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return None

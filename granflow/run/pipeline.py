@@ -133,8 +133,10 @@ def _fresh_or_resume(scene: Scene, run_dir: Path) -> tuple[Rendered, list[dict]]
 
 
 def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = True,
-              timeout: float | None = None) -> RunResult:
-    """Run a scene into its run directory, reusing a complete run of the same scene."""
+              timeout: float | None = None, startup_s: float | None = None) -> RunResult:
+    """Run a scene into its run directory, reusing a complete run of the same scene.
+    ``startup_s``: the caller's own time before this call (the CLI's start-up and imports),
+    recorded with the run's other timings."""
     # Absolute: the in-process LAMMPS runner changes the working directory while it runs.
     run_dir = run_dir_for(scene, Path(out_root).resolve())
     engine = scene.engine_spec
@@ -154,9 +156,15 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             resumed = read_resumed(run_dir)
             (run_dir / rundir.FAILED).unlink(missing_ok=True)
         else:
+            t_render = time.monotonic()
             rendered, resumed = _fresh_or_resume(scene, run_dir)
+            render_s: float | None = time.monotonic() - t_render
             er, early_stop, started, reanalysed = None, None, time.time(), None
+        if finished is not None:
+            render_s = None
         t_mono = time.monotonic()  # spans from here on the monotonic clock: the wall clock can be stepped
+        engine_call_s: float | None = None
+        following_cpu_s: float | None = None
         stopper = EarlyStop(scene, rendered.plan, run_dir)
         stability = StabilityWatch(scene, rendered.plan)
         pruned: set[tuple[str, int]] = set()
@@ -169,8 +177,11 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             prune_checkpoints(run_dir, state.restarts, done=pruned)
         try:
             if er is None:
+                t_engine, cpu0 = time.monotonic(), time.process_time()
                 er = engine.run_deck(rendered.deck, run_dir, np=np, total_steps=max_steps(rendered.plan, scene),
                                      progress=progress, timeout=timeout, watch=watch)
+                engine_call_s = time.monotonic() - t_engine
+                following_cpu_s = time.process_time() - cpu0
                 if rundir.free_bytes(run_dir) < rundir.MIN_FREE_BYTES:
                     raise rundir.disk_full_error(run_dir)  # the engine may have lost writes silently
                 stability(LogFollower(er.log_path).poll())  # rows printed after the last poll
@@ -195,6 +206,15 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             raise
         atomic_write_json(run_dir / rundir.RESULTS, res)
         outputs = scene.kind.output_files(run_dir)
+        t_sum = time.monotonic()
+        sums = checksums(run_dir, [engine.deck_name, rundir.RESULTS, rundir.SCENE_YAML, rundir.SCENE_JSON] + outputs)
+        # granflow's own time around the engine, by stage (s; None: not part of this attempt)
+        timings = {"startup_s": startup_s, "render_s": render_s, "engine_s": er.wall_time_s,
+                   "around_engine_s": None if engine_call_s is None else max(engine_call_s - er.wall_time_s, 0.0),
+                   "analysis_s": analysis_s, "checksums_s": time.monotonic() - t_sum,
+                   # granflow's CPU while the engine ran (following the log, the checks; the
+                   # in-process LAMMPS counts here too)
+                   "following_cpu_s": following_cpu_s}
         manifest = {
             "status": "complete",
             "scene_id": scene.scene_id(),
@@ -222,8 +242,8 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             "host": socket.gethostname(),
             "platform": platform.platform(),
             "deck_sha256": sha256_file(run_dir / engine.deck_name),
-            "checksums": checksums(run_dir, [engine.deck_name, rundir.RESULTS, rundir.SCENE_YAML,
-                                             rundir.SCENE_JSON] + outputs),
+            "checksums": sums,
+            "timings": timings,
             "results": res,
         }
         atomic_write_json(run_dir / rundir.MANIFEST, manifest)
