@@ -136,6 +136,38 @@ def test_a_settled_bed_cut_short_by_a_crash_is_not_resumed_over(tmp_path, tiny_r
     assert list((out / "superseded").iterdir())  # the cut attempt is kept, not deleted
 
 
+def test_a_checkpoint_left_empty_by_a_full_disk_is_passed_over(tmp_path, tiny_runs):
+    """The chaos soak's second find (seed 1): a restart file written while the disk was full
+    is empty, and LIGGGHTS reads such a file in an endless loop of warnings until the disk
+    is full again. The resume takes the checkpoint before it instead (or starts afresh)."""
+    ref = tiny_runs["hopper"]
+    scene_file = SCENES / "tiny_hopper.yaml"
+    out = tmp_path / "runs"
+    d = run_dir_for(load_scene(scene_file), out)
+    proc = start_run(scene_file, out)
+    kill_engine_at(proc, d, "GRANFLOW RESTART discharge")
+    newest = max((d / "restart").glob("*.bin"), key=lambda p: p.stat().st_mtime)
+    newest.write_bytes(b"")
+    r = run_scene(load_scene(scene_file), out, progress=False)
+    assert all(x["file"] != f"restart/{newest.name}" for x in r.manifest["resumed_from"])
+    assert abs(r.results["mass_rate_kg_s"] - ref.results["mass_rate_kg_s"]) <= r.results["mass_rate_stderr_kg_s"]
+    assert rundir.verify(d) == []
+
+
+def test_an_engine_printing_without_end_is_stopped(tmp_path, monkeypatch):
+    """The guard behind the test above: screen output growing while the step stands still."""
+    from granflow.core.errors import RunawayOutput
+    from granflow.engines import runloop
+
+    monkeypatch.setattr(runloop, "RUNAWAY_BYTES", 1 << 20)
+    t0 = time.monotonic()
+    with pytest.raises(RunawayOutput, match="without advancing a step"):
+        runloop.follow("yes", ["yes", "WARNING: Restart file version does not match"], tmp_path,
+                       tmp_path / "log.none", env=dict(os.environ))
+    assert time.monotonic() - t0 < 30
+    assert not processes.engines_in(tmp_path)
+
+
 def test_sigkill_of_engine_mid_rotation_then_resume_agrees_within_error(tmp_path):
     data, f, out, d = tumbler_scene(tmp_path, spinup=0.1, duration=0.75)
     ref = run_scene(scene_from_dict(data), tmp_path / "ref", progress=False)

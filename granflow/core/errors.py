@@ -24,6 +24,11 @@ class EngineError(GranflowError):
         self.log_tail = log_tail
 
 
+class RunawayOutput(EngineError):
+    """The engine printed without end while its step stood still (a damaged restart file
+    makes LIGGGHTS repeat one warning until the disk is full)."""
+
+
 class EngineNotFound(EngineError):
     """An engine executable or module is not installed."""
 

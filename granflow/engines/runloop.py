@@ -13,12 +13,13 @@ from pathlib import Path
 from typing import Callable
 
 from granflow.core import processes
-from granflow.core.errors import BlowUpError, EngineError
+from granflow.core.errors import BlowUpError, EngineError, RunawayOutput
 
 from .logwatch import LogFollower, LogState, nonfinite
 
 STDOUT = "stdout.txt"  # the engine's screen, line-buffered where the engine allows
 POLL_S = 0.5  # s between looks at the log
+RUNAWAY_BYTES = 64 << 20  # screen output [bytes] allowed while the step stands still
 
 
 class Progress:
@@ -96,6 +97,7 @@ def follow(name: str, cmd: list[str], workdir: Path, log_path: Path, *, env: dic
     follower = LogFollower(log_path)
     t0 = time.monotonic()
     first: int | None = None
+    still_at: tuple[int | None, int] = (None, 0)  # (step, screen size when the step last moved)
     with open(workdir / STDOUT, "wb") as out:
         proc = processes.start(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT, env=env)
         try:
@@ -114,6 +116,13 @@ def follow(name: str, cmd: list[str], workdir: Path, log_path: Path, *, env: dic
                 if bad:
                     raise BlowUpError(f"{name}: numerical blow-up (non-finite): {', '.join(bad)} became NaN/inf "
                                       f"at step {state.step}")
+                size = os.fstat(out.fileno()).st_size
+                if state.step != still_at[0]:
+                    still_at = (state.step, size)
+                elif size - still_at[1] > RUNAWAY_BYTES:
+                    raise RunawayOutput(f"{name}: printed {size - still_at[1] >> 20} MB without advancing a step "
+                                        f"(at step {state.step}): it repeats itself, most likely on a damaged "
+                                        "restart file; stopped", exit_status=None, log_tail=tail(workdir / STDOUT))
                 if on_state is not None:
                     on_state(state)
                 if timeout is not None and time.monotonic() - t0 > timeout:

@@ -18,7 +18,7 @@ import yaml
 
 from granflow import __version__
 from granflow.core import paths
-from granflow.core.errors import GranflowError
+from granflow.core.errors import EngineError, GranflowError, RunawayOutput
 from granflow.core.files import atomic_write_json, atomic_write_text, checksums, sha256_file
 from granflow.engines.logwatch import LogFollower
 from granflow.render.deck import deck_context, render_deck
@@ -29,7 +29,7 @@ from granflow.scene.plan import Plan, make_plan, max_steps
 from . import results, rundir
 from .earlystop import EarlyStop
 from .engine_record import deck_change, finished_engine, mark_failed, read_resumed, record_engine
-from .resume import CannotResume, find_checkpoint, prepare, prune_checkpoints
+from .resume import CannotResume, find_checkpoint, mark_unreadable, prepare, prune_checkpoints
 from .stability import StabilityWatch
 
 #: Engine warnings that are part of normal operation (insertion in rounds) and not shown.
@@ -202,6 +202,10 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             mark_failed(run_dir, err, started)
             raise err from None
         except (GranflowError, KeyboardInterrupt) as e:
+            if resumed and (isinstance(e, RunawayOutput)
+                            or (isinstance(e, EngineError) and "restart file" in str(e).lower())):
+                # the engine could not read the checkpoint it resumed from: never again
+                mark_unreadable(run_dir / resumed[-1]["file"])
             mark_failed(run_dir, e, started)
             raise
         atomic_write_json(run_dir / rundir.RESULTS, res)

@@ -122,6 +122,33 @@ def drop_forced_restarts(run_dir: Path) -> None:
         p.unlink(missing_ok=True)
 
 
+def restart_intact(path: Path) -> bool:
+    """A restart file that exists, is not marked unreadable, and starts as the engine writes
+    one: LAMMPS' magic string, or LIGGGHTS' version record (int 0, a length, "Version ...").
+    A file written while the disk was full can be empty or hold garbage, and LIGGGHTS reads
+    such a file in an endless loop of warnings."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(64)
+    except OSError:
+        return False
+    if head.startswith(b"LammpS RestartT"):
+        return True
+    if len(head) < 16 or head[:4] != b"\0\0\0\0":
+        return False
+    n = int.from_bytes(head[4:8], "little")
+    return 8 < n < 1024 and head[8:15] == b"Version"
+
+
+def mark_unreadable(path: Path) -> Path | None:
+    """Rename a checkpoint the engine could not read, so that no resume picks it again."""
+    if not path.exists():
+        return None
+    bad = path.with_name(path.name + ".unreadable")
+    path.rename(bad)
+    return bad
+
+
 def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
     """The newest announced checkpoint whose restart file exists, or None. An attempt's
     announcements are read from its log, or from its screen output (``stdout.txt``) where that
@@ -146,7 +173,7 @@ def find_checkpoint(run_dir: Path, log_name: str) -> Checkpoint | None:
         found += restarts
     for label, step, extra in reversed(found):
         rel = checkpoint_file(label, step)
-        if (run_dir / rel).exists():
+        if restart_intact(run_dir / rel):
             n_parts = sum(1 for p in logs if PART.match(p.name))
             return Checkpoint(label, step, rel, marks, n_parts, extra)
     return None
