@@ -386,8 +386,9 @@ def test_a_checkpoint_announced_on_the_screen_but_not_yet_in_the_log_is_found(tm
     from granflow.run.resume import find_checkpoint
 
     (tmp_path / "restart").mkdir()
+    head = b"\0\0\0\0" + (21).to_bytes(4, "little") + b"Version LIGGGHTS 3.8\0"  # as LIGGGHTS starts one
     for f in ("settled.bin", "spinup.3770498.bin"):
-        (tmp_path / "restart" / f).write_bytes(b"restart")
+        (tmp_path / "restart" / f).write_bytes(head + b"restart")
     log = ("GRANFLOW RESTART settled 1353518\nGRANFLOW MARK spinup_start 1353518\n"
            "Loop time of 2968.62 on 1 procs for 2416980 steps with 2430 atoms\n")
     (tmp_path / "log.liggghts").write_text(log)
@@ -397,6 +398,10 @@ def test_a_checkpoint_announced_on_the_screen_but_not_yet_in_the_log_is_found(tm
     assert (ck.label, ck.step, ck.marks["spinup_start"]) == ("spinup", 3770498, "1353518")
     (tmp_path / "stdout.txt").write_text("GRANFLOW RESTART settled 999\n")  # another attempt's screen: ignored
     assert find_checkpoint(tmp_path, "log.liggghts").step == 1353518
+    # a checkpoint that is not the engine's own (written while the disk was full) is passed over
+    (tmp_path / "stdout.txt").write_text(log + "GRANFLOW RESTART spinup 3770498\n")
+    (tmp_path / "restart" / "spinup.3770498.bin").write_bytes(b"3iIX" + bytes(60))
+    assert find_checkpoint(tmp_path, "log.liggghts").label == "settled"
 
 
 def test_sigkill_while_settling_then_resume_settles_on_from_its_checkpoint(tmp_path):

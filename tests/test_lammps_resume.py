@@ -154,7 +154,7 @@ def test_run_scene_reruns_a_lammps_run_whose_checkpoint_cannot_be_resumed(tmp_pa
     render(scene, d)
     # an interrupted attempt whose checkpoint line lacks m0 and n0 (as an older deck would print it)
     (d / "log.lammps").write_text("GRANFLOW MARK discharge_start 2196\nGRANFLOW RESTART discharge 5000\n")
-    (d / "restart" / "discharge.5000.bin").write_bytes(b"")
+    (d / "restart" / "discharge.5000.bin").write_bytes(b"LammpS RestartT\0" + bytes(48))  # a header, no more
     with pytest.warns(EngineWarning, match="cannot resume .*running it again from the start"):
         r = run_scene(scene, tmp_path / "runs", progress=False)
     assert r.manifest["resumed_from"] == [] and not (d / "resumed.json").exists()

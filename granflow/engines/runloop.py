@@ -19,7 +19,7 @@ from .logwatch import LogFollower, LogState, nonfinite
 
 STDOUT = "stdout.txt"  # the engine's screen, line-buffered where the engine allows
 POLL_S = 0.5  # s between looks at the log
-RUNAWAY_BYTES = 64 << 20  # screen output [bytes] allowed while the step stands still
+RUNAWAY_BYTES = 8 << 20  # screen output [bytes] allowed while the step stands still (the log gets as much)
 
 
 class Progress:
