@@ -301,6 +301,35 @@ def headline_crosscheck(results: Path = RESULTS) -> str:
             f"from LIGGGHTS; the default drum {rows['tumbler']['difference']}")
 
 
+@block("headline-reader", "dump_reader.csv")
+def headline_reader(results: Path = RESULTS) -> str:
+    """README: granflow's and OVITO's whole-process times on the benchmark's files [s]."""
+    rows = {(r["file"], r["reader"]): r for r in read_csv(results, "dump_reader.csv")}
+    parts = []
+    for f, label in (("variable", "plain"), ("variable.gz", "gzip")):
+        g, o = rows.get((f, "granflow")), rows.get((f, "ovito"))
+        if g and o:
+            parts.append(f"{g['process_s']:.2f} s against OVITO's {o['process_s']:.2f} s {label}")
+    return ("a 200 MB dump whose particle count changes per frame, read whole by a fresh process: "
+            + "; ".join(parts))
+
+
+@block("headline-overhead", "overhead.csv")
+def headline_overhead(results: Path = RESULTS) -> str:
+    """README: granflow's own time per run on the tiny scenes [s] and its share on the defaults."""
+    rows = read_csv(results, "overhead.csv")
+    tiny = [r for r in rows if str(r["scene"]).startswith("tiny_")]
+    big = [r for r in rows if not str(r["scene"]).startswith("tiny_")]
+    diff = [r["own_s"] for r in tiny]
+    parts = [r["parts_s"] for r in tiny]
+    text = (f"a tiny run takes {min(diff):.2f}-{max(diff):.2f} s longer than the bare engine on the same deck "
+            f"(granflow's own stages: {min(parts):.2f}-{max(parts):.2f} s)")
+    if big:
+        share = [r["parts_s"] / r["engine_s"] for r in big]
+        text += f"; on the default scenes its stages take {pct(min(share))}-{pct(max(share))} of the engine's time"
+    return text
+
+
 @block("headline-fast", "tradeoff_stiff.csv")
 def headline_fast(results: Path = RESULTS) -> str:
     """README: the fast profile's speed-up and error against the stiff reference, both scenes."""
@@ -378,14 +407,60 @@ def stability(results: Path = RESULTS) -> str:
 
 @block("dump-reader", "dump_reader.csv")
 def dump_reader(results: Path = RESULTS) -> str:
-    """Reading speed [MB/s] and the memory while reading [MB above the imports] of each reader."""
-    files = {"variable": "particle count changing per frame", "constant": "constant count"}
-    readers = {"granflow": "granflow", "pandas": "plain pandas", "mdanalysis": "MDAnalysis"}
-    lines = ["| file | reader | MB/s | memory while reading |", "|---|---|---:|---:|"]
+    """Each reader's whole process [s], MB/s of text over it, CPU [s] and memory while reading [MB]."""
+    files = {"variable": "count changing per frame", "constant": "constant count"}
+    readers = {"granflow": "granflow", "ovito": "OVITO", "pandas": "plain pandas", "mdanalysis": "MDAnalysis"}
+    lines = ["| file | reader | whole process s | MB/s | CPU s | memory while reading |", "|---|---|---:|---:|---:|---:|"]
     for r in read_csv(results, "dump_reader.csv"):
+        base = str(r["file"]).removesuffix(".gz")
+        label = files[base] + (", gzip" if str(r["file"]).endswith(".gz") else "")
         note = " (positions only)" if r["reader"] == "mdanalysis" else ""
-        lines.append(f"| {files[r['file']]} | {readers[r['reader']]} | {r['mb_per_s']:.1f} | "
-                     f"{r['read_rss_mb']:.0f} MB{note} |")
+        lines.append(f"| {label} | {readers[r['reader']]} | {r['process_s']:.2f} | {r['mb_per_s']:.0f} | "
+                     f"{r['user_s'] + r['sys_s']:.1f} | {r['read_rss_mb']:.0f} MB{note} |")
+    return "\n".join(lines)
+
+
+@block("run-overhead", "overhead.csv")
+def run_overhead(results: Path = RESULTS) -> str:
+    """granflow's own time per run against the bare engine on the same deck, split by stage [s]."""
+    lines = ["| scene | particles | bare engine s | granflow run s | difference s | granflow's stages s "
+             "| stages / engine | start-up | render | around the engine | analysis | manifest, exit |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in read_csv(results, "overhead.csv"):
+        cell = lambda k: f"{r[k]:.2f}" if isinstance(r.get(k), float) else "n/a"  # noqa: E731
+        lines.append(f"| `{r['scene']}` | {count(r['particles'])} | {r['bare_engine_wall_s']:.1f} | "
+                     f"{r['granflow_wall_s']:.1f} | {r['own_s']:+.2f} | {r['parts_s']:.2f} | "
+                     f"{pct(r['parts_s'] / r['engine_s'])} | {cell('startup_s')} | {cell('render_s')} | "
+                     f"{cell('around_engine_s')} | {cell('analysis_s')} | {cell('rest_s')} |")
+    return "\n".join(lines)
+
+
+@block("chaos", "chaos.csv")
+def chaos(results: Path = RESULTS) -> str:
+    """The chaos soak's figures, one column per phase (local, Slurm)."""
+    rows = read_csv(results, "chaos.csv")
+    names = {"kill_engine": "SIGKILL of the engine", "kill_run": "SIGKILL of a `granflow run`",
+             "kill_sweep": "SIGKILL of the `granflow sweep`", "term_sweep": "SIGTERM of the sweep's processes",
+             "truncate_dump": "a crash leaving a cut dump", "disk_full": "the disk full, then freed",
+             "second_sweep": "a second sweep of the same file", "scancel_task": "`scancel` of an array task",
+             "restart_slurmd": "a restart of `slurmd`", "term_task": "SIGTERM of a task (time limit)"}
+    head = "| | " + " | ".join(str(r["phase"]) for r in rows) + " |"
+    lines = [head, "|---|" + "---:|" * len(rows)]
+    for k, label in names.items():
+        if any(r.get(f"n_{k}") for r in rows):
+            lines.append(f"| {label} | " + " | ".join(f"{r[f'n_{k}']:.0f}" for r in rows) + " |")
+    def row(label: str, cell: Callable[[dict[str, Any]], str]) -> None:
+        lines.append(f"| {label} | " + " | ".join(cell(r) for r in rows) + " |")
+    row("**faults injected**", lambda r: f"**{r['faults']:.0f}**")
+    row("faults survived", lambda r: f"{r['survived']:.0f}")
+    row("points complete and verified", lambda r: f"{r['complete']:.0f} / {r['points']:.0f}"
+        + ("" if str(r["verified"]) == "True" else " (verify FAILS)"))
+    row("results lost or rewritten", lambda r: f"{r['lost_or_rewritten']:.0f}")
+    row("engines left running", lambda r: f"{r['engines_left']:.0f}")
+    row("sweep commands re-run", lambda r: f"{r['reruns']:.0f}")
+    row("answers bit for bit equal", lambda r: f"{r['bitwise']:.0f} / {r['points']:.0f}")
+    row("others: mean / largest difference", lambda r: f"{r['mean_sigma_others']:.2f} / {r['max_sigma']:.2f} sigma")
+    row("wall time lost to faults", lambda r: f"{r['lost_wall_s']:.0f} s of {r['wall_s']:.0f} s")
     return "\n".join(lines)
 
 
