@@ -164,8 +164,10 @@ def report(args: argparse.Namespace, target: dict[str, Any] | None, rows: list[d
            synth: dict[str, list[int | None]], elapsed: float) -> str:
     lines = ["# Calibration on a known answer\n",
              f"`python -m benchmarks.calibration --scene {Path(args.scene).name} --profile {args.profile or 'none'} "
-             f"--truth {args.truth:g} --budget {args.budget}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
-             f"{elapsed / 60:.0f} min.\n",
+             f"--truth {args.truth:g} --budget {args.budget} --seeds {args.seeds}"
+             f"{' --synthetic-only' if args.synthetic_only else ''}`, "
+             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {elapsed / 60:.0f} min"
+             f"{' (the engine comparison not run: make calibrate-bench runs it)' if args.synthetic_only else ''}.\n",
              f"Parameter {args.key} in [{args.bounds[0]:g}, {args.bounds[1]:g}]; truth {args.truth:g}; an answer counts "
              f"once it stays within {args.within:g} of the truth for every later evaluation.\n"]
     if target is not None:
