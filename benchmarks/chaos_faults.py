@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from granflow.core import processes
+
 ROOT = Path(__file__).resolve().parent.parent
-ENGINE_NAMES = ("liggghts", "lmp")
 
 
 def sweep_cmd(sweep_file: Path, out: Path, *, slurm: bool = False) -> list[str]:
@@ -44,10 +45,10 @@ def _cwd(pid: int) -> str:
 
 
 def processes_under(root: Path) -> dict[str, list[int]]:
-    """Live engines (working directory under ``root``) and ``granflow run`` processes (their
-    output root under ``root``), by pid."""
+    """Live engines (granflow's own rule: an engine program working under ``root``) and
+    ``granflow run`` processes (their output root under ``root``), by pid."""
     root_s = os.path.realpath(root)
-    found: dict[str, list[int]] = {"engine": [], "run": []}
+    found: dict[str, list[int]] = {"engine": processes.engines_in(root, below=True), "run": []}
     for entry in os.listdir("/proc"):
         if not entry.isdigit() or int(entry) == os.getpid():
             continue
@@ -61,10 +62,7 @@ def processes_under(root: Path) -> dict[str, list[int]]:
             continue
         if state == "Z":
             continue
-        name = os.path.basename(argv[0])
-        if name.startswith(ENGINE_NAMES) and _cwd(pid).startswith(root_s):
-            found["engine"].append(pid)
-        elif "granflow" in argv and "run" in argv and any(a.startswith(root_s) for a in argv):
+        if "granflow" in argv and "run" in argv and any(a.startswith(root_s) for a in argv):
             found["run"].append(pid)
             if "lammps" in " ".join(argv) or _uses_lammps(argv):
                 found["engine"].append(pid)  # LAMMPS at one rank runs inside granflow
@@ -179,24 +177,24 @@ def running_dirs(out: Path) -> list[Path]:
 # --------------------------------------------------------------------------- faults
 
 
-def f_kill_engine(s: Soak) -> bool:
-    pids = processes_under(s.out)["engine"]
+def _signal_one(s: Soak, role: str, kind: str, sig: int, note: str) -> bool:
+    """Send ``sig`` to one live process of ``role`` ("engine" or "run"), drawn from the seed."""
+    pids = processes_under(s.out)[role]
     if not pids:
         return False
     pid = s.rng.choice(sorted(pids))
-    s.note("kill_engine", f"pid {pid} ({os.path.basename(_cwd(pid))})", "SIGKILL")
-    _kill(pid, signal.SIGKILL)
+    where = f"pid {pid} ({os.path.basename(_cwd(pid))})" if role == "engine" else f"granflow run pid {pid}"
+    s.note(kind, where, note)
+    _kill(pid, sig)
     return True
+
+
+def f_kill_engine(s: Soak) -> bool:
+    return _signal_one(s, "engine", "kill_engine", signal.SIGKILL, "SIGKILL")
 
 
 def f_kill_run(s: Soak) -> bool:
-    pids = processes_under(s.out)["run"]
-    if not pids:
-        return False
-    pid = s.rng.choice(sorted(pids))
-    s.note("kill_run", f"granflow run pid {pid}", "SIGKILL")
-    _kill(pid, signal.SIGKILL)
-    return True
+    return _signal_one(s, "run", "kill_run", signal.SIGKILL, "SIGKILL")
 
 
 def _primary(s: Soak) -> tuple[Path, subprocess.Popen] | None:
@@ -288,29 +286,15 @@ def f_scancel_task(s: Soak) -> bool:
 
 
 def f_restart_slurmd(s: Soak) -> bool:
-    cl = s.slurm
-    proc = cl.procs.get("slurmd")
-    if proc is None:
+    if "slurmd" not in s.slurm.procs:
         return False
-    proc.terminate()
-    try:
-        proc.wait(timeout=15)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=5)
-    cl._spawn("slurmd", [shutil.which("slurmd") or "slurmd", "-D", "-f", str(cl.conf), "-N", cl.hostname])
-    s.note("restart_slurmd", cl.hostname, "TERM, then started again")
+    s.slurm.restart("slurmd")
+    s.note("restart_slurmd", s.slurm.hostname, "TERM, then started again")
     return True
 
 
 def f_term_task(s: Soak) -> bool:
-    pids = processes_under(s.out)["run"]
-    if not pids:
-        return False
-    pid = s.rng.choice(sorted(pids))
-    s.note("term_task", f"granflow run pid {pid}", "SIGTERM, as at a time limit")
-    _kill(pid, signal.SIGTERM)
-    return True
+    return _signal_one(s, "run", "term_task", signal.SIGTERM, "SIGTERM, as at a time limit")
 
 
 FAULTS: dict[str, Callable[[Soak], bool]] = {

@@ -105,8 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         with open(RESULTS / "overhead.csv") as fh:
             rows = [{k: (float(v) if k not in ("scene",) and v not in ("", None) else (v or None))
                      for k, v in r.items()} for r in csv.DictReader(fh)]
-        for r in rows:
-            r.setdefault("parts_s", r["granflow_wall_s"] - r["engine_s"])
+        for r in rows:  # files from before parts_s had a column for it
             if r.get("parts_s") is None:
                 r["parts_s"] = r["granflow_wall_s"] - r["engine_s"]
         atomic_write_text(RESULTS / "overhead.csv", to_csv(rows))

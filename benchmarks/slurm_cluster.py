@@ -183,9 +183,29 @@ class SlurmCluster:
         self._spawn("slurmctld", [_which("slurmctld") or "slurmctld", "-D", "-i", "-f", str(self.conf)])
         self._wait(lambda: self._run(["scontrol", "ping"]).returncode == 0
                    and "UP" in self._run(["scontrol", "ping"]).stdout, "slurmctld", timeout_s)
-        self._spawn("slurmd", [_which("slurmd") or "slurmd", "-D", "-f", str(self.conf),
-                               "-N", self.hostname])
+        self._spawn_slurmd()
         self._wait(self.node_idle, "slurmd", timeout_s)
+
+    def _spawn_slurmd(self) -> None:
+        self._spawn("slurmd", [_which("slurmd") or "slurmd", "-D", "-f", str(self.conf), "-N", self.hostname])
+
+    def _stop_daemon(self, name: str, grace_s: float = 10.0) -> None:
+        """TERM one daemon, then KILL its process group after ``grace_s``."""
+        proc = self.procs[name]
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=grace_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=5)
+
+    def restart(self, name: str) -> None:
+        """Stop ``slurmd`` and start it again, as an administrator would; running jobs go on."""
+        if name != "slurmd":
+            raise ValueError(f"only slurmd is restarted, not {name}")
+        self._stop_daemon(name, grace_s=15.0)
+        self._spawn_slurmd()
 
     def node_idle(self) -> bool:
         """True when sinfo reports this cluster's node as idle."""
@@ -213,14 +233,7 @@ class SlurmCluster:
             except (OSError, subprocess.TimeoutExpired):
                 pass
         for name in reversed(list(self.procs)):
-            proc = self.procs[name]
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                    proc.wait(timeout=5)
+            self._stop_daemon(name)
         self.procs.clear()
 
     def log_tails(self) -> str:

@@ -113,17 +113,23 @@ def test_sigkill_of_engine_mid_discharge_then_resume_matches_uninterrupted(tmp_p
     assert rundir.verify(d) == []
 
 
+def hopper_killed_in_discharge(tmp_path: Path) -> tuple[Path, Path, Path]:
+    """The tiny hopper's engine SIGKILLed at its first discharge checkpoint:
+    (scene file, runs folder, run directory), the run left failed."""
+    scene_file = SCENES / "tiny_hopper.yaml"
+    out = tmp_path / "runs"
+    d = run_dir_for(load_scene(scene_file), out)
+    kill_engine_at(start_run(scene_file, out), d, "GRANFLOW RESTART discharge")
+    return scene_file, out, d
+
+
 def test_a_settled_bed_cut_short_by_a_crash_is_not_resumed_over(tmp_path, tiny_runs):
     """The chaos soak's sequence (benchmarks/chaos.py, seed 1): the engine killed in the
     discharge and settled.dump, written before the checkpoint, cut in the middle of a line.
     A resume would keep the cut bed and fail its analysis on every re-run; the run starts
     again instead, the cut attempt kept, and the answer is the uninterrupted run's."""
     ref = tiny_runs["hopper"]
-    scene_file = SCENES / "tiny_hopper.yaml"
-    out = tmp_path / "runs"
-    d = run_dir_for(load_scene(scene_file), out)
-    proc = start_run(scene_file, out)
-    kill_engine_at(proc, d, "GRANFLOW RESTART discharge")
+    scene_file, out, d = hopper_killed_in_discharge(tmp_path)
     settled = d / "settled.dump"
     size = settled.stat().st_size
     with open(settled, "r+b") as fh:
@@ -141,11 +147,7 @@ def test_a_checkpoint_left_empty_by_a_full_disk_is_passed_over(tmp_path, tiny_ru
     is empty, and LIGGGHTS reads such a file in an endless loop of warnings until the disk
     is full again. The resume takes the checkpoint before it instead (or starts afresh)."""
     ref = tiny_runs["hopper"]
-    scene_file = SCENES / "tiny_hopper.yaml"
-    out = tmp_path / "runs"
-    d = run_dir_for(load_scene(scene_file), out)
-    proc = start_run(scene_file, out)
-    kill_engine_at(proc, d, "GRANFLOW RESTART discharge")
+    scene_file, out, d = hopper_killed_in_discharge(tmp_path)
     newest = max((d / "restart").glob("*.bin"), key=lambda p: p.stat().st_mtime)
     newest.write_bytes(b"")
     r = run_scene(load_scene(scene_file), out, progress=False)

@@ -10,7 +10,6 @@ large pieces, without the per-read copies and checksum pass of :mod:`gzip`.
 
 from __future__ import annotations
 
-import gzip
 import os
 import warnings
 import zlib
@@ -22,7 +21,7 @@ from granflow.core.errors import DumpError
 
 from .frames import Box, FrameIndex
 
-__all__ = ["index_file", "open_binary", "open_stream", "is_gzip", "GzipStream", "dump_damage"]
+__all__ = ["index_file", "open_stream", "is_gzip", "GzipStream", "dump_damage"]
 
 _CHUNK = 1 << 22  # bytes read per step while indexing (4 MiB)
 _HEADER_CAP = 4096  # bytes kept of a non-ATOMS item's body
@@ -35,13 +34,6 @@ def is_gzip(path: str) -> bool:
     """True if the file starts with the gzip magic bytes."""
     with open(path, "rb") as fh:
         return fh.read(2) == b"\x1f\x8b"
-
-
-def open_binary(path: str):
-    """Open a dump for binary reading; gzip by magic bytes."""
-    if is_gzip(path):
-        return gzip.open(path, "rb")
-    return open(path, "rb")
 
 
 class GzipStream:
@@ -121,11 +113,12 @@ class GzipStream:
         self.close()
 
 
-def open_stream(path: str):
-    """A raw stream with ``readinto`` over the dump's (decompressed) bytes."""
+def open_stream(path: str, *, buffered: bool = False):
+    """A stream over the dump's (decompressed) bytes: a :class:`GzipStream` for gzip, else the
+    file, unbuffered for ``readinto`` into one's own buffer, or buffered (whole ``read(n)``)."""
     if is_gzip(path):
         return GzipStream(path)
-    return open(path, "rb", buffering=0)
+    return open(path, "rb") if buffered else open(path, "rb", buffering=0)
 
 
 @dataclass
@@ -311,7 +304,7 @@ def index_file(path: PathLike) -> list[FrameIndex]:
     try:
         with fh:
             items = _scan_items(fh, path)
-    except (OSError, EOFError, gzip.BadGzipFile, zlib.error) as err:
+    except (OSError, EOFError, zlib.error) as err:
         raise DumpError(f"{path}: cannot read dump file: {err}") from None
     frames: list[FrameIndex] = []
     pending: dict[str, _Item] = {}

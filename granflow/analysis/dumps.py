@@ -30,8 +30,9 @@ from typing import Iterable, Iterator, Sequence
 import numpy as np
 
 from granflow.core.errors import DumpError
+from granflow.core.processes import usable_cpus
 
-from .dumpindex import GzipStream, index_file, is_gzip
+from .dumpindex import GzipStream, index_file, open_stream
 from .frames import Box, Frame, FrameIndex, normalise
 
 __all__ = ["Box", "Frame", "FrameIndex", "DumpSeries", "read_frames", "index_file", "expand_paths"]
@@ -43,11 +44,7 @@ PathLike = str | os.PathLike
 
 def _default_workers() -> int:
     """Parsing threads: the cores this process may use, at most 4 (more gain nothing, measured)."""
-    try:
-        n = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        n = os.cpu_count() or 1
-    return max(1, min(4, n))
+    return max(1, min(4, usable_cpus()))
 
 
 def _arrow_pool():
@@ -256,7 +253,7 @@ class DumpSeries:
         fh = self._fh
         if self._fh_path != fi.path or (isinstance(fh, GzipStream) and fh.pos > fi.data_start):
             self.close()
-            fh = self._fh = GzipStream(fi.path) if is_gzip(fi.path) else open(fi.path, "rb")
+            fh = self._fh = open_stream(fi.path, buffered=True)
             self._fh_path = fi.path
         size = fi.data_end - fi.data_start
         if isinstance(fh, GzipStream):

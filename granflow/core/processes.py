@@ -12,8 +12,7 @@ or so; :func:`engines_in` finds such stragglers by their working directory (Linu
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
+import functools
 import os
 import signal
 import subprocess
@@ -29,23 +28,29 @@ PR_SET_PDEATHSIG = 1
 _held: dict[str, int] = {}  # run directory (real path) -> its lock descriptor, held now, passed to children
 
 
+@functools.cache
 def _libc() -> Any:
+    """The C library (Linux), found on first use: finding it runs ``ldconfig``, which an
+    import of this module (the analysis imports it) should not wait for."""
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+    import ctypes.util
+
     try:
         return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
     except OSError:  # pragma: no cover - no C library to call
         return None
 
 
-_LIBC = _libc() if sys.platform.startswith("linux") else None
-
-
 def _die_with(parent: int) -> Callable[[], None] | None:
     """preexec_fn for a child of ``parent`` (pid): SIGKILL when that process dies (Linux)."""
-    if _LIBC is None:
+    libc = _libc()
+    if libc is None:
         return None
 
     def preexec() -> None:
-        _LIBC.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
         if os.getppid() != parent:  # granflow died before the request took effect
             os._exit(1)
 
@@ -75,9 +80,17 @@ def start(cmd: list[str], **kw: Any) -> subprocess.Popen[bytes]:
     return subprocess.Popen(cmd, start_new_session=True, preexec_fn=_die_with(os.getpid()), pass_fds=fds, **kw)
 
 
-def engines_in(run_dir: Path) -> list[int]:
+def usable_cpus() -> int:
+    """CPUs this process may use (its affinity; all of the machine's where that is unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
+
+
+def engines_in(run_dir: Path, *, below: bool = False) -> list[int]:
     """Pids of engine processes (:data:`ENGINE_PROGRAMS`) whose working directory is
-    ``run_dir``; [] where /proc is not there to ask."""
+    ``run_dir`` (with ``below``: it or any folder under it); [] where /proc is not there to ask."""
     target = os.path.realpath(run_dir)
     found = []
     try:
@@ -86,7 +99,8 @@ def engines_in(run_dir: Path) -> list[int]:
         return []
     for pid in pids:
         try:
-            if os.readlink(f"/proc/{pid}/cwd") != target:
+            cwd = os.readlink(f"/proc/{pid}/cwd")
+            if cwd != target and not (below and cwd.startswith(target + os.sep)):
                 continue
             with open(f"/proc/{pid}/cmdline", "rb") as fh:
                 argv0 = fh.read().split(b"\0", 1)[0].decode(errors="replace")

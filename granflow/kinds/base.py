@@ -66,14 +66,17 @@ def frame_names(run_dir: Path) -> list[str]:
     return [str(p.relative_to(run_dir)) for p in frame_files(run_dir)]
 
 
+def frame_step(name: str | Path) -> int | None:
+    """The step in a frame's file name (``frame.<step>.dump``); None for other names."""
+    parts = Path(name).name.split(".")
+    return int(parts[1]) if len(parts) > 2 and parts[1].isdigit() else None
+
+
 def cut_frames(run_dir: Path, step: int) -> None:
     """Remove the frames written at or after ``step`` (all of them for step < 0)."""
     for p in (run_dir / FRAME_DIR).glob(Path(FRAMES).name):
-        try:
-            ts = int(p.name.split(".")[1])
-        except (IndexError, ValueError):
-            continue
-        if step < 0 or ts >= step:
+        ts = frame_step(p)
+        if ts is not None and (step < 0 or ts >= step):
             p.unlink()
 
 
@@ -214,8 +217,8 @@ class Kind(ABC):
         for name in self.output_files(run_dir):
             if ".dump" not in name:
                 continue
-            parts = Path(name).name.split(".")
-            if len(parts) > 2 and parts[1].isdigit() and int(parts[1]) >= step:
+            ts = frame_step(name)
+            if ts is not None and ts >= step:
                 continue  # a frame at or after the checkpoint: cut and written again
             why = dump_damage(run_dir / name)
             if why:

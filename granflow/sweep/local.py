@@ -24,12 +24,7 @@ from granflow.core.errors import EngineNotFound, GranflowError
 
 from .store import Point, Sweep
 
-def cpu_count() -> int:
-    """CPUs this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+cpu_count = processes.usable_cpus  # CPUs this process may use
 
 
 def run_command(point_file: Path, out_root: Path, np: int) -> list[str]:
