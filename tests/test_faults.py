@@ -142,6 +142,22 @@ def test_a_settled_bed_cut_short_by_a_crash_is_not_resumed_over(tmp_path, tiny_r
     assert list((out / "superseded").iterdir())  # the cut attempt is kept, not deleted
 
 
+def test_a_cut_settled_bed_is_a_named_analysis_error(tmp_path, tiny_runs):
+    """Analysed as it is (``granflow reanalyse``, a foreign run), a settled bed with no
+    complete frame is an error naming the file, not a bare StopIteration."""
+    from granflow.core.errors import AnalysisError
+    from granflow.run import results
+
+    d = tmp_path / "run"
+    shutil.copytree(tiny_runs["hopper"].run_dir, d)
+    settled = d / "settled.dump"
+    settled.write_bytes(settled.read_bytes()[: settled.stat().st_size * 2 // 3])
+    scene = load_scene(d / "scene.yaml")
+    with pytest.warns(UserWarning, match="truncated last frame"):
+        with pytest.raises(AnalysisError, match=r"settled.dump: holds no complete frame of the settled bed"):
+            results.analyse(scene, make_plan(scene), d, None)
+
+
 def test_a_checkpoint_left_empty_by_a_full_disk_is_passed_over(tmp_path, tiny_runs):
     """The chaos soak's second find (seed 1): a restart file written while the disk was full
     is empty, and LIGGGHTS reads such a file in an endless loop of warnings until the disk
