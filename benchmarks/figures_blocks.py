@@ -327,6 +327,8 @@ def headline_overhead(results: Path = RESULTS) -> str:
     if big:
         share = [r["parts_s"] / r["engine_s"] for r in big]
         text += f"; on the default scenes its stages take {pct(min(share))}-{pct(max(share))} of the engine's time"
+        if any(r.get("compiled") == "no" for r in big) and not any(r.get("compiled") == "no" for r in tiny):
+            text += " (measured before the start-up work, so at most that)"
     return text
 
 
@@ -423,12 +425,13 @@ def dump_reader(results: Path = RESULTS) -> str:
 @block("run-overhead", "overhead.csv")
 def run_overhead(results: Path = RESULTS) -> str:
     """granflow's own time per run against the bare engine on the same deck, split by stage [s]."""
-    lines = ["| scene | particles | bare engine s | granflow run s | difference s | granflow's stages s "
+    lines = ["| scene | measured | particles | bare engine s | granflow run s | difference s | granflow's stages s "
              "| stages / engine | start-up | render | around the engine | analysis | manifest, exit |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in read_csv(results, "overhead.csv"):
         cell = lambda k: f"{r[k]:.2f}" if isinstance(r.get(k), float) else "n/a"  # noqa: E731
-        lines.append(f"| `{r['scene']}` | {count(r['particles'])} | {r['bare_engine_wall_s']:.1f} | "
+        when = str(r.get("measured") or "n/a")[:10] + (" (not compiled)" if r.get("compiled") == "no" else "")
+        lines.append(f"| `{r['scene']}` | {when} | {count(r['particles'])} | {r['bare_engine_wall_s']:.1f} | "
                      f"{r['granflow_wall_s']:.1f} | {r['own_s']:+.2f} | {r['parts_s']:.2f} | "
                      f"{pct(r['parts_s'] / r['engine_s'])} | {cell('startup_s')} | {cell('render_s')} | "
                      f"{cell('around_engine_s')} | {cell('analysis_s')} | {cell('rest_s')} |")

@@ -14,6 +14,11 @@ as granflow timed it) is granflow's own time measured on one run; the difference
 two whole processes (``own_s``) is the figure a user sees, but on runs of minutes it is
 swamped by the engine's own run-to-run spread (a few %). Medians over the repeats.
 
+granflow is byte-compiled first, as ``make setup`` and a regular pip install leave it (this
+machine sets PYTHONDONTWRITEBYTECODE, under which an editable install would compile its modules
+again in every process). Without --defaults, the default scenes' rows of the last run are kept,
+with the date they were measured.
+
 Writes benchmarks/results/overhead.{csv,md}; ``--report-only`` rewrites the .md from the .csv.
 """
 
@@ -24,6 +29,7 @@ import csv
 import io
 import json
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -102,16 +108,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="rewrite overhead.md from overhead.csv")
     args = ap.parse_args(argv)
     if args.report_only:
-        with open(RESULTS / "overhead.csv") as fh:
-            rows = [{k: (float(v) if k not in ("scene",) and v not in ("", None) else (v or None))
-                     for k, v in r.items()} for r in csv.DictReader(fh)]
-        for r in rows:  # files from before parts_s had a column for it
-            if r.get("parts_s") is None:
-                r["parts_s"] = r["granflow_wall_s"] - r["engine_s"]
+        rows = read_rows()
         atomic_write_text(RESULTS / "overhead.csv", to_csv(rows))
         atomic_write_text(RESULTS / "overhead.md", report(rows, args))
         print(report(rows, args))
         return 0
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "granflow")], check=True,
+                   stdout=subprocess.DEVNULL)
+    now = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     rows = []
     scenes = [(s, args.repeats) for s in TINY] + ([(s, 1) for s in DEFAULTS] if args.defaults else [])
     for scene, n in scenes:
@@ -122,15 +126,43 @@ def main(argv: list[str] | None = None) -> int:
         med = {k: (statistics.median([r[k] for r in runs if r[k] is not None])
                    if isinstance(runs[0][k], (int, float)) or runs[0][k] is None else runs[0][k]) for k in runs[0]}
         med["repeats"] = n
+        med["measured"] = now
+        med["compiled"] = "yes"
         rows.append(med)
         print(f"{scene.name}: granflow {med['granflow_wall_s']:.2f} s, bare engine {med['bare_engine_wall_s']:.2f} s, "
               f"own {med['own_s']:.2f} s", flush=True)
+    if not args.defaults:
+        rows += kept_defaults()
     RESULTS.mkdir(parents=True, exist_ok=True)
     atomic_write_text(RESULTS / "overhead.csv", to_csv(rows))
     md = report(rows, args)
     atomic_write_text(RESULTS / "overhead.md", md)
     print(md)
     return 0
+
+
+def read_rows() -> list[dict[str, Any]]:
+    """overhead.csv's rows; a row from before the ``measured`` column gets the date in overhead.md's header."""
+    with open(RESULTS / "overhead.csv") as fh:
+        rows = [{k: (float(v) if k not in ("scene", "measured", "compiled") and v not in ("", None) else (v or None))
+                 for k, v in r.items()} for r in csv.DictReader(fh)]
+    header = (RESULTS / "overhead.md").read_text() if (RESULTS / "overhead.md").exists() else ""
+    stamp = re.search(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC", header)
+    for r in rows:
+        if r.get("parts_s") is None:  # files from before parts_s had a column for it
+            r["parts_s"] = r["granflow_wall_s"] - r["engine_s"]
+        if not r.get("measured"):
+            r["measured"] = stamp.group(0) if stamp else None
+            r["compiled"] = "no"  # rows from before the benchmark byte-compiled granflow
+    return rows
+
+
+def kept_defaults() -> list[dict[str, Any]]:
+    """The default scenes' rows of the last run (none if it had none)."""
+    if not (RESULTS / "overhead.csv").exists():
+        return []
+    names = {p.name for p in DEFAULTS}
+    return [r for r in read_rows() if r["scene"] in names]
 
 
 def to_csv(rows: list[dict[str, Any]]) -> str:
@@ -144,15 +176,17 @@ def to_csv(rows: list[dict[str, Any]]) -> str:
 def report(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
     lines = ["# granflow's own time around a run\n",
              f"`python -m benchmarks.overhead --repeats {args.repeats}{' --defaults' if args.defaults else ''}`, "
-             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} CPUs, nothing else running "
-             "(figures are whole-process wall times; medians of the repeats; the default scenes once each).\n",
-             "| scene | particles | granflow run [s] | bare engine [s] | difference [s] | granflow's parts [s] "
+             f"{os.cpu_count()} CPUs, nothing else running "
+             "(figures are whole-process wall times; medians of the repeats; the default scenes once each; "
+             "each row's date is when it was measured; compiled: granflow's modules byte-compiled beforehand, "
+             "as an install leaves them).\n",
+             "| scene | measured | compiled | particles | granflow run [s] | bare engine [s] | difference [s] | granflow's parts [s] "
              "| parts / engine | start-up | render | following | analysis | checksums | manifest, exit "
              "| following, CPU |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         f = lambda k: f"{r[k]:.2f}" if r.get(k) is not None else "n/a"  # noqa: E731
-        lines.append(f"| {r['scene']} | {r['particles']:.0f} | {r['granflow_wall_s']:.2f} | {r['bare_engine_wall_s']:.2f} | "
+        lines.append(f"| {r['scene']} | {r.get('measured') or 'n/a'} | {r.get('compiled') or 'n/a'} | {r['particles']:.0f} | {r['granflow_wall_s']:.2f} | {r['bare_engine_wall_s']:.2f} | "
                      f"{r['own_s']:.2f} | {r['parts_s']:.2f} | {r['parts_s'] / r['engine_s']:.1%} | {f('startup_s')} | "
                      f"{f('render_s')} | {f('around_engine_s')} | {f('analysis_s')} | {f('checksums_s')} | "
                      f"{f('rest_s')} | {f(CPU)} |")

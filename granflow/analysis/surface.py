@@ -58,13 +58,30 @@ def plane_frame(axis: str, gravity_dir: Sequence[float] | None) -> tuple[int, in
     return ia, iu, iv, hor, up
 
 
+def _phi_profiles(n_i: np.ndarray, r_i: np.ndarray, slab: np.ndarray, areas: np.ndarray,
+                  grid: np.ndarray) -> np.ndarray:
+    """Solid fraction on the evenly spaced ``grid`` of spheres at heights n_i (radii r_i), per
+    slab: sphere i lies in slab ``slab[i]`` of cross-section ``areas[slab[i]]``; (slabs, grid)."""
+    out = np.zeros(areas.size * grid.size)
+    if n_i.size == 0 or grid.size == 0:
+        return out.reshape(areas.size, grid.size)
+    step = float(grid[1] - grid[0]) if grid.size > 1 else 1.0
+    # a sphere meets only the grid points within its radius: those, not the whole grid
+    reach = int(math.ceil(float(r_i.max()) / step)) + 1
+    j = np.floor((n_i - grid[0]) / step).astype(np.int64)[:, None] + np.arange(-reach, reach + 1)
+    inside = (j >= 0) & (j < grid.size)
+    jc = np.clip(j, 0, grid.size - 1)
+    dn = grid[jc] - n_i[:, None]
+    a = np.where(inside, np.clip(r_i[:, None] ** 2 - dn * dn, 0.0, None), 0.0)
+    np.add.at(out, (slab[:, None] * grid.size + jc).ravel(), a.ravel())
+    out = out.reshape(areas.size, grid.size)
+    return math.pi * out / areas[:, None]
+
+
 def _phi_profile(n_i: np.ndarray, r_i: np.ndarray, grid: np.ndarray, area: float) -> np.ndarray:
-    """Solid fraction on ``grid`` of spheres at heights n_i (radii r_i) in a slab of cross-section ``area``."""
-    if n_i.size == 0:
-        return np.zeros_like(grid)
-    dn = grid[None, :] - n_i[:, None]
-    a = np.clip(r_i[:, None] ** 2 - dn * dn, 0.0, None)
-    return math.pi * a.sum(axis=0) / area
+    """Solid fraction on the evenly spaced ``grid`` of spheres at heights n_i (radii r_i) in a
+    slab of cross-section ``area``."""
+    return _phi_profiles(n_i, r_i, np.zeros(n_i.size, dtype=np.int64), np.array([float(area)]), grid)[0]
 
 
 def _neighbour_counts(P: np.ndarray, cand: np.ndarray, pool: np.ndarray, cutoff: float) -> np.ndarray:
@@ -96,10 +113,12 @@ def _half_packing_heights(s: np.ndarray, n: np.ndarray, r: np.ndarray, edges: np
     which = np.digitize(s, edges) - 1
     width = max(1, int(round(smooth_d * d / step)))
     kern = np.ones(width) / width
+    nb = edges.size - 1
+    m = sel & (which >= 0) & (which < nb)
+    phis = _phi_profiles(n[m], r[m], which[m], np.diff(edges) * axial_len, grid)
     profiles = []
-    for k in range(edges.size - 1):
-        m = sel & (which == k)
-        prof = _phi_profile(n[m], r[m], grid, (edges[k + 1] - edges[k]) * axial_len)
+    for k in range(nb):
+        prof = phis[k]
         if width > 1:
             prof = np.convolve(prof, kern, mode="same")
         smax = max(abs(edges[k]), abs(edges[k + 1]))

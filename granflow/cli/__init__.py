@@ -5,6 +5,7 @@ non-zero exit, never a traceback."""
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -73,6 +74,15 @@ def main(argv: list[str] | None = None) -> int:
         except (OSError, ValueError) as e:
             print(f"granflow: error: {_one_line(str(e))}", file=sys.stderr)
             return 1
+
+
+def entry() -> None:
+    """The ``granflow`` command: :func:`main`, then the process's exit without its last
+    garbage collection over every object the imports made (about 0.1 s with numpy and Arrow
+    loaded, measured; the memory goes back to the system with the process anyway)."""
+    rc = main()
+    gc.freeze()
+    sys.exit(rc)
 
 
 def _one_line(s: str) -> str:

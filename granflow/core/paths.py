@@ -58,6 +58,11 @@ def profiles_dir() -> Path:
     return data_dir("profiles")
 
 
+def user_cache_dir() -> Path:
+    """granflow's folder in the user's cache (``$XDG_CACHE_HOME/granflow``, else ``~/.cache/granflow``)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "granflow"
+
+
 def mesh_cache_dir() -> Path:
     """Where generated STL meshes are cached: GRANFLOW_MESH_CACHE, else the checkout's
     ``meshes/cache``, else ``$XDG_CACHE_HOME/granflow/meshes`` (``~/.cache``)."""
@@ -67,4 +72,4 @@ def mesh_cache_dir() -> Path:
     root = checkout_root()
     if root is not None and (root / "meshes").is_dir():
         return root / "meshes" / "cache"
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "granflow" / "meshes"
+    return user_cache_dir() / "meshes"

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import importlib.metadata
 import os
 import re
 import subprocess
@@ -27,6 +26,8 @@ _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct",
 
 def venv_lib_candidates() -> list[Path]:
     """Folders that may hold MPICH's libmpi.so.12 for the PyPI lammps wheel."""
+    import importlib.metadata  # 40 ms; only where LAMMPS runs
+
     out: list[Path] = []
     with contextlib.suppress(Exception):
         for f in importlib.metadata.files("mpich") or []:
@@ -145,6 +146,8 @@ def find_lammps() -> dict[str, Any]:
     Raises :class:`EngineNotFound` if the module or its shared library cannot be loaded.
     """
     lammps = import_lammps()
+    import importlib.metadata
+
     lmp = open_lammps(["-log", "none", "-screen", "none", "-nocite"])
     try:
         packages = sorted(lmp.installed_packages)

@@ -128,6 +128,9 @@ class Kind(ABC):
     output_dirs: ClassVar[tuple[str, ...]] = ()
     #: the results a calibration can target, each with the key of its standard error
     answers: ClassVar[dict[str, str]] = {}
+    #: the modules its analysis and stop watch import (inside those hooks, so that a scene
+    #: loads without them); granflow.run.pipeline loads them while the engine runs
+    analysis_modules: ClassVar[tuple[str, ...]] = ()
 
     # -- scene
     def check(self, scene: Any, fail: Fail, warn: Warn) -> None:

@@ -9,6 +9,7 @@ bulk density (granflow.analysis.bulk). SI units; the orifice plane is z = 0.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,11 +17,6 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from granflow.analysis.bulk import auto_bulk_density
-from granflow.analysis.dumps import read_frames
-from granflow.analysis.flowrate import flowrate_from_massflow
-from granflow.analysis.massflow import read_massflow
-from granflow.analysis.stopping import HopperChecks, hopper_answer
 from granflow.core.errors import AnalysisError
 from granflow.core.fields import NonNegative, Positive, Strict, added
 
@@ -110,6 +106,7 @@ class HopperKind(Kind):
     drains = ("discharge",)
     outputs = {"massflow": MASSFLOW, "settled": SETTLED, "frames": FRAMES}
     answers = {"mass_rate_kg_s": "mass_rate_stderr_kg_s"}
+    analysis_modules = ("granflow.analysis.bulk", "granflow.analysis.flowrate", "granflow.analysis.stopping")
     output_dirs = (FRAME_DIR,)
 
     def check(self, scene: Any, fail: Fail, warn: Warn) -> None:
@@ -219,6 +216,12 @@ class HopperKind(Kind):
         }
 
     def analyse(self, scene: Any, plan: Any, run_dir: Path, early_stop: dict | None) -> dict[str, Any]:
+        from granflow.analysis.bulk import auto_bulk_density
+        from granflow.analysis.dumps import read_frames
+        from granflow.analysis.flowrate import flowrate_from_massflow
+        from granflow.analysis.massflow import read_massflow
+        from granflow.analysis.stopping import hopper_answer
+
         geo = scene.geometry
         frame = next(iter(read_frames(run_dir / SETTLED)), None)
         if frame is None:
@@ -309,9 +312,16 @@ class _HopperWatch(StopWatch):
 
     def __init__(self, table: Path, run: DischargePhase) -> None:
         self.table, self.run = table, run
-        self.checks = HopperChecks()
+
+    @functools.cached_property
+    def checks(self):  # made at the first verdict: its imports load while the engine runs
+        from granflow.analysis.stopping import HopperChecks
+
+        return HopperChecks()
 
     def verdict(self, final: bool) -> dict[str, Any] | None:
+        from granflow.analysis.massflow import read_massflow
+
         tab = read_massflow(self.table)
         return self.checks.update(tab.time, tab.mass, tab.count, self.run)
 

@@ -26,8 +26,6 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from granflow.analysis.dumps import read_frames
-from granflow.analysis.heap import heap_angle
 from granflow.core.fields import Positive, Strict
 
 from .base import PACKING_FRACTION, Common, Fail, Kind, Setup, Warn, steps
@@ -105,6 +103,7 @@ class PileKind(Kind):
     measuring = ("lift", "rest")
     outputs = {"heap": HEAP}
     answers = {"angle_deg": "angle_stderr_deg"}
+    analysis_modules = ("granflow.analysis.heap", "granflow.analysis.dumps")
     inputs = {"lining": BASE}
 
     def check(self, scene: Any, fail: Fail, warn: Warn) -> None:
@@ -225,6 +224,9 @@ class PileKind(Kind):
                 "escape_floor_z": pp.tray_z - scene.particles.d_max}
 
     def analyse(self, scene: Any, plan: Any, run_dir: Path, early_stop: dict | None) -> dict[str, Any]:
+        from granflow.analysis.dumps import read_frames
+        from granflow.analysis.heap import heap_angle
+
         frame = next(iter(read_frames(run_dir / HEAP)))
         res = heap_angle(frame, plan.kind.base_radius)
         out = {"kind": "pile", **res.to_dict(), "n_poured": plan.n_particles, "method": scene.geometry.method,

@@ -9,6 +9,7 @@ SI units; gravity along -z.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass
@@ -17,9 +18,6 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from granflow.analysis.dumps import read_frames
-from granflow.analysis.repose import first_frame_scale, repose_angle, repose_from_dumps
-from granflow.analysis.stopping import DrumChecks
 from granflow.core import physics
 from granflow.core.errors import AnalysisError
 from granflow.core.fields import NonNegative, Positive, Strict, added
@@ -124,6 +122,7 @@ class TumblerKind(Kind):
     measuring = ("rotate", "measure")
     outputs = {"frames": FRAMES}
     answers = {"angle_deg": "angle_stderr_deg"}
+    analysis_modules = ("granflow.analysis.repose", "granflow.analysis.stopping")
     inputs = {"lining": LINING}
     output_dirs = (FRAME_DIR,)
 
@@ -247,6 +246,8 @@ class TumblerKind(Kind):
         return frame_names(run_dir)
 
     def analyse(self, scene: Any, plan: Any, run_dir: Path, early_stop: dict | None) -> dict[str, Any]:
+        from granflow.analysis.repose import repose_from_dumps
+
         geo, tp = scene.geometry, plan.kind
         frames = (early_stop or {}).get("frames_used")
         files = frame_files(run_dir)
@@ -325,9 +326,14 @@ class _DrumWatch(StopWatch):
 
     def __init__(self, scene: Any, plan: Any, run_dir: Path) -> None:
         self.scene, self.plan, self.run_dir = scene, plan, run_dir
-        self.checks = DrumChecks()
         self.angles: list[float | None] = []  # per frame seen, in order (None: no surface)
         self.scale: tuple[float, tuple[float, float]] | None = None
+
+    @functools.cached_property
+    def checks(self):  # made at the first verdict: its imports load while the engine runs
+        from granflow.analysis.stopping import DrumChecks
+
+        return DrumChecks()
 
     def verdict(self, final: bool) -> dict[str, Any] | None:
         files = frame_files(self.run_dir)
@@ -339,6 +345,9 @@ class _DrumWatch(StopWatch):
     def _add_angles(self, files: list[Path]) -> None:
         """Per-frame angles of the frames not yet seen, with the diameter and axial range of
         the first frame, as :func:`granflow.analysis.repose.repose_angle` takes them over a run."""
+        from granflow.analysis.dumps import read_frames
+        from granflow.analysis.repose import first_frame_scale, repose_angle
+
         geo, tp = self.scene.geometry, self.plan.kind
         for i in range(len(self.angles), len(files)):
             fr = next(iter(read_frames(files[i])))

@@ -20,6 +20,7 @@ from granflow import __version__
 from granflow.core import paths
 from granflow.core.errors import EngineError, GranflowError, RunawayOutput
 from granflow.core.files import atomic_write_json, atomic_write_text, checksums, sha256_file
+from granflow.core.preload import preload
 from granflow.engines.base import EngineRun
 from granflow.engines.logwatch import LogFollower
 from granflow.render.deck import deck_context, render_deck
@@ -35,6 +36,9 @@ from .stability import StabilityWatch
 
 #: Engine warnings that are part of normal operation (insertion in rounds) and not shown.
 EXPECTED_WARNINGS = ("Less insertions than requested", "Only inserted")
+#: loaded while the engine runs, besides the kind's own analysis modules: the dump reader, and
+#: Arrow, which parses its larger frames
+PRELOAD = ("granflow.analysis.dumps", "pyarrow", "pyarrow.csv")
 
 
 class EngineWarning(UserWarning):
@@ -184,6 +188,9 @@ def run_scene(scene: Scene, out_root: Path, *, np: int = 1, progress: bool = Tru
             prune_checkpoints(run_dir, state.restarts, done=pruned)
         try:
             if er is None:
+                # the analysis' imports (numpy's, Arrow's: a few tenths of a second) load while
+                # the engine runs, on the core it leaves
+                preload(scene.kind.analysis_modules + PRELOAD)
                 t_engine, cpu0 = time.monotonic(), time.process_time()
                 er = engine.run_deck(rendered.deck, run_dir, np=np, total_steps=max_steps(rendered.plan, scene),
                                      progress=progress, timeout=timeout, watch=watch)
