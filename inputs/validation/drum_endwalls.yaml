@@ -2,8 +2,10 @@
 # plates L = 5, 10, 20 and 40 grain diameters apart, and with periodic ends (no plates,
 # 10 d long), to measure how the plates raise the angle: tan theta(L) = tan theta_inf + b d / L
 # (sidewall friction on the flowing layer) is fitted in the report. The 20 d point is drum_reference.yaml's Fr = 1e-2 point (the same
-# scene: it runs once). Cost on one core (2.7e6 particle-steps/s measured on the 5 d drum):
-# 5 d ~ 25 min, 10 d ~ 45 min, 20 d ~ 1.5 h, 40 d ~ 3 h, periodic ~ 45 min.
+# scene: it runs once). Cost on one core, 3.8 s simulated (442 000 steps) at the 20 d drum's
+# 1.16e6 particle-steps/s (drum_reference.yaml; the 5 d drum, 8 500 atoms, ran faster a
+# particle, 2.7e6): 5 d ~ 25 min, 10 d (17 000 atoms) ~ 1.8 h, 20 d ~ 3.6 h, 40 d ~ 7 h,
+# periodic (10 d, no plates) ~ 1.6 h.
 #   make drum      (granflow sweep inputs/validation/drum_endwalls.yaml --out runs)
 name: drum-endwalls
 description: the reference drum at Fr 1e-2 against the distance between its end plates, and periodic

@@ -6,13 +6,14 @@
 # runs over the same number of turns, not a replay of one fill. Fr >= 1e-2: half a turn of
 # spin-up and half a turn measured (20 frames); Fr 1e-3 and 1e-4 turn slowly (11 s and 35 s a
 # turn): a quarter turn of spin-up and a quarter measured, whose drift figure says whether that
-# was enough. Cost (granflow check: 29 734 grains and 4 416 lining beads, dt 8.6e-6 s; the
-# end-wall study's 5 d drum ran at 2.7e6 particle-steps/s on one core, so about 80 steps/s or
-# 0.68 s of simulated time a minute here; fill and settle about 0.3 s):
-#   Fr 0.1    1.1 s a turn    ~ 35 min     Fr 5e-2  1.55 s    ~ 45 min
-#   Fr 1e-2   3.5 s           ~ 1.5 h      at 5 g ~ 45 min, at 25 g ~ 25 min
-#   Fr 1e-3   11 s            ~ 2.3 h      Fr 1e-4  35 s      ~ 7 h
-#   in all ~ 13 core-hours.
+# was enough. Cost (granflow check: 29 734 grains and 4 416 lining beads, dt 8.6e-6 s; this
+# drum runs at 1.16e6 particle-steps/s on one core with nothing else running, 34 steps/s or
+# about 1 s of simulated time an hour (python -m benchmarks.drum_ranks,
+# benchmarks/results/drum_ranks.md; two ranks gain only 7 %); fill and settle about 0.3 s):
+#   Fr 0.1    1.1 s a turn    ~ 1.3 h      Fr 5e-2  1.55 s    ~ 1.8 h
+#   Fr 1e-2   3.5 s           ~ 3.6 h      at 5 g ~ 1.8 h, at 25 g ~ 1 h
+#   Fr 1e-3   11 s            ~ 5.5 h      Fr 1e-4  35 s      ~ 17 h
+#   in all ~ 32 core-hours (the first estimate, 13, took a smaller drum's rate).
 name: drum-reference
 description: the reference drum (Sunday et al. 2020) against Froude number at 1 g, and at 5 and 25 g at Fr 1e-2
 base: drum_base.yaml
