@@ -147,3 +147,25 @@ def test_a_base_file_beside_the_sweep_file_is_accepted(tmp_path: Path, capsys: p
     rc = main(["sweep", str(f), "--out", str(tmp_path / "runs"), "--dry-run"])
     out = capsys.readouterr().out
     assert rc == 0 and "2 points, 2 to run" in out
+
+
+def test_a_scene_warning_shared_by_the_points_is_shown_once(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    """A warning every point's scene gives (a timestep fraction above 20 %) is one line naming
+    all the points; one that only some give names those."""
+    from granflow.cli import main
+
+    monkeypatch.setattr(local, "run_local", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
+    f = tmp_path / "warn.yaml"
+    data = base_with("run.timestep_fraction", 0.5)
+    data["grid"] = {"material.friction": [0.3, 0.4, 0.5]}
+    f.write_text(yaml.safe_dump(data))
+    assert main(["sweep", str(f), "--out", str(tmp_path / "runs"), "--dry-run"]) == 0
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "timestep" in ln]
+    assert len(err) == 1 and err[0].startswith("granflow: warning: all 3 sweep points: run.timestep_fraction"), err
+    data = sweep(grid={"run.timestep_fraction": [0.1, 0.5]})
+    f.write_text(yaml.safe_dump(data))
+    assert main(["sweep", str(f), "--out", str(tmp_path / "runs"), "--dry-run"]) == 0
+    err = [ln for ln in capsys.readouterr().err.splitlines() if "timestep" in ln]
+    assert err == [ln for ln in err if ln.startswith("granflow: warning: sweep point 1 (run.timestep_fraction=0.5)")]
+    assert len(err) == 1, err

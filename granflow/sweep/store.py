@@ -7,6 +7,7 @@ import hashlib
 import json
 import re
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -18,6 +19,7 @@ from granflow.core.files import atomic_write_bytes, atomic_write_text, replacing
 from granflow.run import rundir
 from granflow.run.pipeline import run_dir_for
 from granflow.scene.dotted import get_dotted
+from granflow.scene.checks import SceneWarning
 from granflow.scene.loading import scene_from_dict
 
 from .spec import SweepSpec, combinations, expand
@@ -204,14 +206,25 @@ def build_sweep(spec: SweepSpec, out_root: Path, source: Path | None = None) -> 
     combos = combinations(spec)
     points: list[Point] = []
     seen: dict[str, int] = {}
+    labels: list[str] = []
+    warned: dict[str, list[int]] = {}  # a scene warning, without the point's name -> the points
     for i, (combo, data) in enumerate(zip(combos, expand(spec.base, combos))):
         label = ", ".join(f"{k}={v!r}" for k, v in combo.items()) or "base"
+        labels.append(label)
+        name = f"sweep point {i} ({label})"
         try:
-            scene = scene_from_dict(data, spec.base_dir, source=f"sweep point {i} ({label})")
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                scene = scene_from_dict(data, spec.base_dir, source=name)
         except SceneError:
             raise
         except GranflowError as err:
             raise SceneError(f"sweep point {i} ({label}): {err}") from None
+        for w in caught:
+            if issubclass(w.category, SceneWarning):
+                warned.setdefault(str(w.message).removeprefix(name + ": "), []).append(i)
+            else:
+                warnings.warn(w.message, w.category, stacklevel=2)
         sid = scene.scene_id()
         if sid in seen:
             raise SceneError(f"sweep points {seen[sid]} and {i} ({label}) are the same scene "
@@ -221,5 +234,10 @@ def build_sweep(spec: SweepSpec, out_root: Path, source: Path | None = None) -> 
                             run_dir=Path(run_dir_for(scene, out_root)), scene=scene))
     if not points:
         raise SceneError("the sweep has no points")
+    for msg, where in warned.items():  # once, with the points it holds for
+        who = (f"sweep point {where[0]} ({labels[where[0]]})" if len(where) == 1 else
+               f"all {len(where)} sweep points" if len(where) == len(points) else
+               f"sweep points {', '.join(str(i) for i in where)}")
+        warnings.warn(f"{who}: {msg}", SceneWarning, stacklevel=2)
     return Sweep(spec=spec, points=points, out_root=Path(out_root), source=source)
 
