@@ -55,6 +55,22 @@ def test_bad_calibration_files_are_refused_in_one_line(tmp_path, capsys, over, m
     assert not (tmp_path / "runs").exists()  # nothing ran
 
 
+@pytest.mark.parametrize("raw, msg", [
+    (b"", "calibration file is empty"),
+    (b"\x00\x01binary", "binary content"),
+    (b"\xff\xfe name: x", "not a UTF-8 text file"),
+    (b"targets: [unclosed\n", "invalid YAML"),
+    (b"- a list\n", "a calibration must be a YAML mapping"),
+])
+def test_unreadable_calibration_files_are_refused_in_one_line(tmp_path, capsys, raw, msg):
+    path = tmp_path / "cal.yaml"
+    path.write_bytes(raw)
+    assert main(["calibrate", str(path), "--out", str(tmp_path / "runs")]) == 1
+    out = capsys.readouterr().err
+    assert msg in out and "Traceback" not in out and len(out.strip().splitlines()) == 1, out
+    assert not (tmp_path / "runs").exists()
+
+
 def _evaluate(search: Search, xs, k0: int, rng, slope: float = 100.0, noise: float = 0.4) -> list[Evaluation]:
     """A response of known answer: angle = 26 + slope mu_r, each run off by the fill noise."""
     out = []

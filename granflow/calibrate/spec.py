@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from granflow import kinds
 from granflow.core.errors import GranflowError, SceneError
@@ -114,12 +113,10 @@ def _fail(where: str, msg: str) -> CalibrationError:
 def load_calibration(path: Path | str) -> Calibration:
     """Read and check a calibration file (CalibrationError with one line naming the key)."""
     src = Path(path)
-    try:
-        raw = yaml.safe_load(src.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{src}: cannot read ({e.strerror or e})") from None
-    except yaml.YAMLError as e:
-        raise CalibrationError(f"{src}: not YAML ({' '.join(str(e).split())})") from None
+    try:  # the scene files' reader: the same refusals of unreadable, binary, non-UTF-8, bad YAML
+        raw = load_yaml(src, "calibration")
+    except SceneError as e:
+        raise CalibrationError(str(e)) from None
     return parse_calibration(raw, src)
 
 
