@@ -113,7 +113,7 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, and t
 pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle (~1.2 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
 
-calibrate: setup ## rolling friction calibrated on the measured pile, then the blind drum prediction (issue 19; ~1 h + ~5 core-hours)
+calibrate: setup ## rolling friction calibrated on the measured pile, then the blind drum prediction (issue 19; ~1.3 h on 2 cores + ~12 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS) --predict
 
 calibrate-bench: setup ## calibration on a known answer: gp, grid and CMA-ES on the default drum -> benchmarks/results/calibration.* (~1.5 core-hours)

@@ -2,8 +2,9 @@
 # calibrated on the measured static angle of their pile (25.2 +/- 0.8 deg,
 # validation/pile_sunday2020.yaml), then a blind prediction of the drum series with it
 # (drum_prediction.yaml): no drum data is used. The pile is pile_base.yaml (rolling friction on
-# the particle radius, as the reference's code defines it). Cost: ~10 min an evaluation on one
-# core, two side by side: ~1 h for 10; the prediction ~5 core-hours.
+# the particle radius, as the reference's code defines it). Cost: ~15 min an evaluation on one
+# core (pile_reference.yaml), two side by side: ~1.3 h for 10; the prediction, four points of
+# drum_reference.yaml's drum at 1 g, ~12 core-hours (1.3, 1.8, 3.6 and 5.5 h for Fr 0.1 to 1e-3).
 #   make calibrate   (granflow calibrate inputs/validation/calibrate_pile.yaml --out runs --predict)
 name: pile-mu-r
 description: rolling friction of the reference's grains from the measured angle of their pile
