@@ -64,6 +64,20 @@ def test_hopper_progress_is_in_seconds_of_discharge_at_most_the_scene_duration()
     assert out == f"discharge 0.25 of {scene.run.discharge.duration:.3g} s (at most)"
 
 
+def test_pile_progress_is_the_lift_in_seconds_then_the_rest():
+    scene = load_scene(SCENES / "tiny_pile.yaml")
+    plan = make_plan(scene)
+    lift = plan.kind.lift_steps
+    assert lift > 0
+    out = progress(scene, plan, LogState(step=900 + lift // 2, phase="lift"), {"lift_start": "900"},
+                   [(2.0, 1000)])
+    assert out.startswith(f"lift {lift // 2 * plan.dt:.3g} of {lift * plan.dt:.3g} s, then the heap settles")
+    left_min = max(round((lift - lift // 2) / 500.0 / 60), 1)
+    assert f"about {left_min} min left at 500 steps/s" in out
+    rest = progress(scene, plan, LogState(step=900 + lift + 5, phase="rest"), {"lift_start": "900"}, [(2.0, 1000)])
+    assert rest.startswith("the heap settles (at most") and "left" not in rest
+
+
 def test_holder_sees_a_held_lock_and_leaves_a_free_one_free(tmp_path: Path):
     d = tmp_path / "hopper-x"
     assert holder(d) is None  # no lock file

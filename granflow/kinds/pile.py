@@ -223,6 +223,17 @@ class PileKind(Kind):
                 "rest_max_chunks": pp.rest_max_chunks,
                 "escape_floor_z": pp.tray_z - scene.particles.d_max}
 
+    def progress(self, scene: Any, plan: Any, step: int, phase: str, since) -> tuple[str | None, int | None]:
+        """The lift in seconds of its whole rise (then the heap rests until it is still: no
+        count of steps for that)."""
+        pp, dt = plan.kind, plan.dt
+        if phase == "lift" and (done := since("lift_start")) is not None:
+            return (f"lift {done * dt:.3g} of {pp.lift_steps * dt:.3g} s, then the heap settles",
+                    max(pp.lift_steps - done, 0))
+        if phase == "rest":
+            return f"the heap settles (at most {pp.rest_max_chunks * plan.settle_chunk * dt:.3g} s)", None
+        return None, None
+
     def analyse(self, scene: Any, plan: Any, run_dir: Path, early_stop: dict | None) -> dict[str, Any]:
         from granflow.analysis.dumps import read_frames
         from granflow.analysis.heap import heap_angle
