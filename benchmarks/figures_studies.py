@@ -366,11 +366,13 @@ def drum_slices(results: Path = RESULTS) -> str:
     return "\n".join(lines)
 
 
-def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str, tuple[float, float, float]]]:
+def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str, Any]]:
     """The reference drum's points at ``fr`` with plates, averaged per distance L (weighted, over
-    g: the collapse holds), fitted as y = y_inf + a d / L for y = theta and y = tan theta:
-    (the distances L/d, {form: (theta_inf [deg], L at the reference's angle [d], chi2)}); chi2 of
-    the points about the line, each weighted by its error (propagated to tan theta)."""
+    g: the collapse holds), fitted in both forms by the report's own fit
+    (:func:`granflow.study.drum.endwall_fit`): (the distances L/d, {form: (fit, L at the
+    reference's angle [d])}, and "supported": the form the points support)."""
+    from granflow.study import drum as dm
+
     ref_angle = reference_angles()[fr_key(fr)][0]
     by_l: dict[float, list[tuple[float, float]]] = {}
     for r in drum_runs(results):
@@ -383,24 +385,17 @@ def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str
     ls = sorted(by_l)
     if len(ls) < 2:
         return ls, {}
-    out = {}
-    for form, f, df, inv in (("theta", lambda a: a, lambda a: 1.0, lambda y: y),
-                             ("tan", lambda a: math.tan(math.radians(a)),
-                              lambda a: math.radians(1.0) / math.cos(math.radians(a)) ** 2,
-                              lambda y: math.degrees(math.atan(y)))):
-        xs, ys, ws = [], [], []
-        for L in ls:
-            w = [1 / e ** 2 for _, e in by_l[L]]
-            mean = sum(a * wi for (a, _), wi in zip(by_l[L], w)) / sum(w)
-            xs.append(1 / L)
-            ys.append(f(mean))
-            ws.append(sum(w) / df(mean) ** 2)  # 1 / sigma_y^2
-        sw = sum(ws)
-        mx, my = sum(w * x for w, x in zip(ws, xs)) / sw, sum(w * y for w, y in zip(ws, ys)) / sw
-        a = sum(w * (x - mx) * (y - my) for w, x, y in zip(ws, xs, ys)) / sum(w * (x - mx) ** 2 for w, x in zip(ws, xs))
-        y_inf = my - a * mx
-        chi2 = sum(w * (y - y_inf - a * x) ** 2 for w, x, y in zip(ws, xs, ys))
-        out[form] = (inv(y_inf), a / (f(ref_angle) - y_inf), chi2)
+    means, errs = [], []
+    for L in ls:
+        w = [1 / e ** 2 for _, e in by_l[L]]
+        means.append(sum(a * wi for (a, _), wi in zip(by_l[L], w)) / sum(w))
+        errs.append(sum(w) ** -0.5)
+    xs = [1 / L for L in ls]
+    out: dict[str, Any] = {}
+    for form in dm.ENDWALL_FORMS:
+        fit = dm.endwall_fit(xs, means, errs, form)
+        out[form] = (fit, dm.implied_length(fit, ref_angle).length_d)
+    out["supported"] = dm.endwall_fit_supported(xs, means, errs).form
     return ls, out
 
 
@@ -410,18 +405,22 @@ def drum_endwall_line(results: Path = RESULTS) -> str:
     ls, fits = endwall_line(results)
     if not fits:
         return "fewer than two distances between the plates have finished at Fr 1e-2"
-    (t_inf, t_l, t_chi), (tan_inf, tan_l, tan_chi) = fits["theta"], fits["tan"]
+    (t_fit, t_l), (tan_fit, tan_l) = fits["theta"], fits["tan"]
+    where = lambda v: f"{v:.1f} d" if v else "no distance"  # noqa: E731
     if len(ls) == 2:
         return (f"two distances are not yet a fit: read as theta(L) = theta_inf + a d / L they give "
-                f"theta_inf = {t_inf:.1f} deg and put the reference's angle at L = {t_l:.1f} d; as tan theta(L) = "
-                f"tan theta_inf + b d / L, theta_inf = {tan_inf:.1f} deg and L = {tan_l:.1f} d")
-    dof = len(ls) - 2
-    where = ", ".join(f"{L:.0f}" for L in ls)
-    return (f"through {WORDS_N.get(len(ls), len(ls))} distances (L = {where} d; the points of one distance averaged over g), "
-            f"theta(L) = theta_inf + a d / L gives theta_inf = {t_inf:.1f} deg (chi2 {t_chi:.1f} for {dof} "
-            f"degree{'s' if dof > 1 else ''} of freedom) and puts the reference's angle at L = {t_l:.1f} d; "
-            f"tan theta(L) = tan theta_inf + b d / L gives theta_inf = {tan_inf:.1f} deg (chi2 {tan_chi:.1f}) and "
-            f"L = {tan_l:.1f} d")
+                f"theta_inf = {t_fit.theta_inf_deg:.1f} deg and put the reference's angle at L = {where(t_l)}; "
+                f"as tan theta(L) = tan theta_inf + b d / L, theta_inf = {tan_fit.theta_inf_deg:.1f} deg and "
+                f"L = {where(tan_l)}")
+    dof = t_fit.dof
+    pts = ", ".join(f"{L:.0f}" for L in ls)
+    chose = {"theta": "the line in theta", "tan": "the line in tan theta"}[fits["supported"]]
+    return (f"through {WORDS_N.get(len(ls), len(ls))} distances (L = {pts} d; the points of one distance averaged "
+            f"over g), theta(L) = theta_inf + a d / L gives theta_inf = {t_fit.theta_inf_deg:.1f} +/- "
+            f"{t_fit.theta_inf_err_deg:.1f} deg (chi2 {t_fit.chi2:.1f} for {dof} degree{'s' if dof > 1 else ''} of "
+            f"freedom) and puts the reference's angle at L = {where(t_l)}; tan theta(L) = tan theta_inf + b d / L "
+            f"gives theta_inf = {tan_fit.theta_inf_deg:.1f} +/- {tan_fit.theta_inf_err_deg:.1f} deg (chi2 "
+            f"{tan_fit.chi2:.1f}) and L = {where(tan_l)}; the points support {chose}")
 
 
 WORDS_N = {2: "two", 3: "three", 4: "four", 5: "five"}

@@ -270,6 +270,25 @@ def test_endwall_fit_and_the_length_it_implies():
     assert below.length_d is None and "1.00 deg below theta_inf" in below.note
 
 
+def test_the_end_wall_form_is_the_one_the_points_support():
+    """Angles linear in d/L choose the theta form, tangents linear in d/L the tan form; two
+    distances fit both exactly and keep the sidewall-friction (tan) form."""
+    x = np.array([1 / 5, 1 / 10, 1 / 20, 1 / 40])
+    lin = 26.0 + 80.0 * x  # the reference drum's points lie close to this
+    fit = drum.endwall_fit_supported(x, lin, [0.1] * 4)
+    assert fit.form == "theta" and fit.theta_inf_deg == pytest.approx(26.0) and fit.slope == pytest.approx(80.0)
+    assert fit.chi2 == pytest.approx(0.0, abs=1e-9) and fit.other_chi2 > 10
+    assert fit.at(0.1) == pytest.approx(34.0) and fit.equation().startswith("theta = 26.00 deg + 80.0 deg d/L")
+    imp = drum.implied_length(fit, 30.0, 0.0)
+    assert imp.length_d == pytest.approx(20.0)
+    tan_pts = np.degrees(np.arctan(math.tan(math.radians(26.0)) + 2.0 * x))
+    assert drum.endwall_fit_supported(x, tan_pts, [0.1] * 4).form == "tan"
+    two = drum.endwall_fit_supported(x[:2], lin[:2], [0.1] * 2)
+    assert two.form == "tan" and two.dof == 0 and two.other_chi2 == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError):
+        drum.endwall_fit(x, lin, [0.1] * 4, form="log")
+
+
 # ---------------------------------------------------------------- study inputs
 
 STUDIES = ["hopper_beverloo", "hopper_conical", "tumbler_froude"]

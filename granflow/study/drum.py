@@ -9,14 +9,15 @@ fit (pure maths; angles in degrees, lengths in m).
   reference's own error. A large error bar cannot pass by luck;
 - :func:`collapse`: at one Fr, the angles at several gravity levels tested for one common
   value (chi-square) and their spread against the band;
-- :func:`endwall_fit`: tan theta(L) = tan theta_inf + b d / L over the distance L between the end
-  plates, and :func:`implied_length`: the L at which that line meets a given angle.
+- :func:`endwall_fit`: tan theta(L) = tan theta_inf + b d / L (or theta(L) = theta_inf + a d / L)
+  over the distance L between the end plates, :func:`endwall_fit_supported`: the form the
+  points support, and :func:`implied_length`: the L at which that line meets a given angle.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -195,33 +196,56 @@ def gravity_collapse(froude: Sequence[float], gravity_g: Sequence[float], angle_
     return collapse(froude, gravity_g, angle_deg, None, tolerance_deg, rel_tol)
 
 
+#: the forms of the end-wall line: the angle itself, or its tangent (sidewall friction)
+ENDWALL_FORMS = ("tan", "theta")
+
+
 @dataclass(frozen=True)
 class EndwallFit:
-    """tan theta(L) = tan theta_inf + slope d / L, fitted over the drums with end plates: the
-    friction of the plates on the flowing layer, as sidewall friction in a narrow channel
-    (Taberlet et al. 2003, PRL 91:264301: tan theta = mu + mu_w h / W)."""
+    """y(L) = y_inf + slope d / L, fitted over the drums with end plates, y = tan theta
+    (``form`` "tan": the friction of the plates on the flowing layer, as sidewall friction in
+    a narrow channel, Taberlet et al. 2003, PRL 91:264301: tan theta = mu + mu_w h / W) or the
+    angle itself [deg] (``form`` "theta": the plain 1 / L form)."""
 
-    tan_inf: float
-    tan_inf_err: float
-    slope: float  # b: the rise of tan theta at L = d
+    y_inf: float
+    y_inf_err: float
+    slope: float  # the rise of y at L = d
     slope_err: float
-    cov: tuple[tuple[float, float], tuple[float, float]]  # of (slope, tan_inf)
+    cov: tuple[tuple[float, float], tuple[float, float]]  # of (slope, y_inf)
     chi2: float
     dof: int
     points: int
+    form: str = "tan"
+    #: the other form's chi2 on the same points (None: not fitted)
+    other_chi2: float | None = None
+
+    def y(self, angle_deg: Any) -> Any:
+        """The fitted quantity of an angle [deg]: its tangent, or the angle."""
+        a = np.asarray(angle_deg, dtype=float)
+        return np.tan(np.radians(a)) if self.form == "tan" else a
+
+    def y_err(self, angle_deg: float, err_deg: float) -> float:
+        return _tan_err(angle_deg, err_deg) if self.form == "tan" else float(err_deg)
 
     @property
     def theta_inf_deg(self) -> float:
         """The angle [deg] of a drum without plates (L -> infinity)."""
-        return math.degrees(math.atan(self.tan_inf))
+        return math.degrees(math.atan(self.y_inf)) if self.form == "tan" else self.y_inf
 
     @property
     def theta_inf_err_deg(self) -> float:
-        return math.degrees(self.tan_inf_err / (1 + self.tan_inf**2))
+        return math.degrees(self.y_inf_err / (1 + self.y_inf**2)) if self.form == "tan" else self.y_inf_err
 
     def at(self, x: Any) -> Any:
         """The fitted angle [deg] at x = d / L (a number or an array)."""
-        return np.degrees(np.arctan(self.tan_inf + self.slope * np.asarray(x, dtype=float)))
+        y = self.y_inf + self.slope * np.asarray(x, dtype=float)
+        return np.degrees(np.arctan(y)) if self.form == "tan" else y
+
+    def equation(self, digits: int = 2) -> str:
+        """The fitted line in words, e.g. ``tan theta = tan 25.81 deg + 2.13 d/L``."""
+        if self.form == "tan":
+            return f"tan theta = tan {self.theta_inf_deg:.{digits}f} deg + {self.slope:.3f} d/L"
+        return f"theta = {self.theta_inf_deg:.{digits}f} deg + {self.slope:.1f} deg d/L"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self) | {"theta_inf_deg": self.theta_inf_deg, "theta_inf_err_deg": self.theta_inf_err_deg}
@@ -232,14 +256,35 @@ def _tan_err(angle_deg: float, err_deg: float) -> float:
     return math.radians(err_deg) / math.cos(math.radians(angle_deg)) ** 2
 
 
-def endwall_fit(d_over_L: Sequence[float], angle_deg: Sequence[float], error_deg: Sequence[float]) -> EndwallFit:
-    """Weighted fit of tan theta against d / L (:func:`granflow.analysis.stats.weighted_line_fit`:
-    its covariance is scaled up where the points scatter more than their errors allow)."""
-    tans = [math.tan(math.radians(a)) for a in angle_deg]
-    errs = [_tan_err(a, e) for a, e in zip(angle_deg, error_deg)]
-    fit = weighted_line_fit(d_over_L, tans, errs)
+def endwall_fit(d_over_L: Sequence[float], angle_deg: Sequence[float], error_deg: Sequence[float],
+                form: str = "tan") -> EndwallFit:
+    """Weighted fit of y = tan theta (or theta) against d / L
+    (:func:`granflow.analysis.stats.weighted_line_fit`: its covariance is scaled up where the
+    points scatter more than their errors allow)."""
+    if form not in ENDWALL_FORMS:
+        raise ValueError(f"end-wall form {form!r}: one of {', '.join(ENDWALL_FORMS)}")
+    if form == "tan":
+        ys = [math.tan(math.radians(a)) for a in angle_deg]
+        errs = [_tan_err(a, e) for a, e in zip(angle_deg, error_deg)]
+    else:
+        ys, errs = [float(a) for a in angle_deg], [float(e) for e in error_deg]
+    fit = weighted_line_fit(d_over_L, ys, errs)
     cov = ((float(fit.cov[0, 0]), float(fit.cov[0, 1])), (float(fit.cov[1, 0]), float(fit.cov[1, 1])))
-    return EndwallFit(fit.intercept, fit.intercept_err, fit.slope, fit.slope_err, cov, fit.chi2, fit.dof, len(d_over_L))
+    return EndwallFit(fit.intercept, fit.intercept_err, fit.slope, fit.slope_err, cov, fit.chi2, fit.dof,
+                      len(d_over_L), form)
+
+
+def endwall_fit_supported(d_over_L: Sequence[float], angle_deg: Sequence[float],
+                          error_deg: Sequence[float]) -> EndwallFit:
+    """Both forms fitted; the one the points support: the lower chi2 once there are more
+    points than the line's two parameters, else the sidewall-friction (tan) form. The other
+    form's chi2 is kept (``other_chi2``) so the choice can be read."""
+    fits = {f: endwall_fit(d_over_L, angle_deg, error_deg, f) for f in ENDWALL_FORMS}
+    best = "tan"
+    if fits["tan"].dof >= 1 and fits["theta"].chi2 < fits["tan"].chi2:
+        best = "theta"
+    other = "theta" if best == "tan" else "tan"
+    return replace(fits[best], other_chi2=fits[other].chi2)
 
 
 @dataclass(frozen=True)
@@ -253,14 +298,14 @@ class ImpliedLength:
 
 
 def implied_length(fit: EndwallFit, angle_deg: float, angle_err_deg: float = 0.0) -> ImpliedLength:
-    """Pure: L/d = b / (tan angle - tan theta_inf), with its 1-sigma range from the fit's
+    """Pure: L/d = b / (y(angle) - y_inf), with its 1-sigma range from the fit's
     covariance and the angle's error (delta method on x = d/L, then inverted)."""
     if fit.slope <= 0:
         return ImpliedLength(None, None, None, "the fit gives no rise of the angle with closer plates")
-    x = (math.tan(math.radians(angle_deg)) - fit.tan_inf) / fit.slope  # d / L
+    x = (float(fit.y(angle_deg)) - fit.y_inf) / fit.slope  # d / L
     (c_ss, c_si), (_, c_ii) = fit.cov
     # x = (y - t) / b: dx/dy = 1/b, dx/dt = -1/b, dx/db = -x/b
-    var = (_tan_err(angle_deg, angle_err_deg) ** 2 + c_ii + x * x * c_ss + 2 * x * c_si) / fit.slope**2
+    var = (fit.y_err(angle_deg, angle_err_deg) ** 2 + c_ii + x * x * c_ss + 2 * x * c_si) / fit.slope**2
     sx = math.sqrt(max(var, 0.0))
     if x <= 0:
         hi = x + sx

@@ -91,7 +91,7 @@ def endwall(plated: Sequence[tuple[float, Point]], periodic: Sequence[Point], fi
     if fit is not None:
         x = np.linspace(0.0, max(xs) * 1.05, 50)
         ax.plot(x, fit.at(x), "C0-", lw=1,
-                label=f"tan theta = tan {fit.theta_inf_deg:.2f} deg + {fit.slope:.3f} d/L")
+                label=fit.equation())
     if ref_angle is not None:
         ax.axhspan(ref_angle[0] - (ref_angle[1] or 0), ref_angle[0] + (ref_angle[1] or 0), color="k", alpha=0.1)
         lab = "reference angle"

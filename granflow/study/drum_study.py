@@ -214,8 +214,8 @@ def _endwalls(st: Study, pts: list[Point], ref: DrumReference) -> set[int]:
             continue
         plated.sort(key=lambda t: -t[0])
         in_series.update(id(p) for p in grp)
-        fit = dm.endwall_fit([x for x, _ in plated], [p.angle_deg for _, p in plated],
-                             [p.error_deg for _, p in plated])
+        fit = dm.endwall_fit_supported([x for x, _ in plated], [p.angle_deg for _, p in plated],
+                                       [p.error_deg for _, p in plated])
         fr, g = plated[0][1].froude, plated[0][1].gravity_g
         try:
             ref_at = dm.reference_angle_at(fr, ref.froude, ref.angle_deg, ref.angle_err_deg)
@@ -230,10 +230,19 @@ def _endwalls(st: Study, pts: list[Point], ref: DrumReference) -> set[int]:
             rows.append([f"periodic ({fmt_num(p.first.scene['geometry'].get('length', 0) * 1e3, '.3g')} mm cell)",
                          "inf", pm(p.angle_deg, p.error_deg, ".3g"), f"{fit.theta_inf_deg:.2f}",
                          f"{(p.angle_deg - fit.theta_inf_deg) / (p.error_deg or 1):+.1f}"])
-        note = (f"Fit tan theta(L) = tan({fit.theta_inf_deg:.2f} ± {fit.theta_inf_err_deg:.2f} deg) + "
-                f"({fit.slope:.3f} ± {fit.slope_err:.3f}) d/L (sidewall friction on the flowing layer, "
-                f"Taberlet et al. 2003), chi2 {fit.chi2:.2f} on {fit.dof} dof"
-                + (" (errors scaled up by the scatter)" if fit.dof and fit.chi2 / fit.dof > 1 else "") + ". ")
+        if fit.form == "tan":
+            line = (f"tan theta(L) = tan({fit.theta_inf_deg:.2f} ± {fit.theta_inf_err_deg:.2f} deg) + "
+                    f"({fit.slope:.3f} ± {fit.slope_err:.3f}) d/L (sidewall friction on the flowing layer, "
+                    "Taberlet et al. 2003)")
+        else:
+            line = (f"theta(L) = ({fit.theta_inf_deg:.2f} ± {fit.theta_inf_err_deg:.2f}) deg + "
+                    f"({fit.slope:.1f} ± {fit.slope_err:.1f}) deg d/L")
+        other = "theta(L) = theta_inf + a d/L" if fit.form == "tan" else "tan theta(L) = tan theta_inf + b d/L"
+        note = (f"Fit {line}, chi2 {fit.chi2:.2f} on {fit.dof} dof"
+                + (" (errors scaled up by the scatter)" if fit.dof and fit.chi2 / fit.dof > 1 else "")
+                + (f"; {other} gives chi2 {fit.other_chi2:.2f}" + (" (the points choose the lower)" if fit.dof else
+                   " (two distances fit either exactly: the sidewall-friction form is shown)")
+                   if fit.other_chi2 is not None else "") + ". ")
         if implied is not None:
             note += _implied_text(implied, ref_at, plated)
         st.tables.append(Table(f"End walls at Fr = {fr:.3g}, {g:g} g ({setup})",
