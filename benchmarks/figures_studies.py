@@ -351,6 +351,31 @@ def headline_drum(results: Path = RESULTS) -> str:
     return "; ".join(parts) if parts else "no point has finished yet"
 
 
+@block("pile-reference-table", source("pile-reference"))
+def pile_reference_table(results: Path = RESULTS) -> str:
+    """The pile study's table against the measured static angle, as the report shows it."""
+    tab = next(t for t in study(results, "pile-reference")["tables"] if t["title"].startswith("Static angle"))
+    lines = ["| " + " | ".join(tab["columns"]) + " |", "|" + "---|" * len(tab["columns"])]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in tab["rows"]]
+    return "\n".join(lines)
+
+
+@block("headline-pile", source("pile-reference"))
+def headline_pile(results: Path = RESULTS) -> str:
+    """README: the pile's angle against the measured one, and how many fills and set-ups have run."""
+    data = study(results, "pile-reference")
+    check = next(c for c in data["checks"] if c["check"].startswith("static angle"))
+    fills = [r for r in data["runs"] if set(r["overrides"]) == {"run.seed"}]
+    others = len(data["runs"]) - len(fills)
+    import yaml
+
+    measured = yaml.safe_load((ROOT / "validation" / "pile_sunday2020.yaml").read_text())["measured"]
+    return (f"{unc(check['value'], check['error'])} deg from {WORDS.get(len(fills), len(fills))} "
+            f"fill{'s' if len(fills) != 1 else ''} of the main set-up (measured "
+            f"{unc(measured['angle_deg'], measured['angle_err_deg'])} deg"
+            f"{'; ' + str(others) + ' set-up variation' + ('s' if others != 1 else '') + ' so far' if others else ''})")
+
+
 @block("drum-slices", "drum_slices.csv")
 def drum_slices(results: Path = RESULTS) -> str:
     """The angle in slabs across the drum's width, per run: beside the plates against the middle."""
