@@ -342,3 +342,17 @@ def test_base_scenes_are_scenes():
             load_calibration(path)
             continue
         scene_from_dict(data, path.parent, source=str(path))
+
+
+def test_drum_points_group_across_versions_that_spell_other_kinds_defaults_differently():
+    """Two drum runs that differ only in g and in a hopper option's spelling (written by two
+    granflow versions) are one collapse group; a drum option that differs splits them."""
+    from granflow.study.drum_points import GRAVITY_KEYS, scene_key
+
+    base = {"geometry": {"kind": "tumbler", "radius": 0.03}, "gravity": 1.0,
+            "run": {"rotate": {"spinup_turns": 0.5}, "discharge": {"frames": None}}}
+    other = {"geometry": {"kind": "tumbler", "radius": 0.03}, "gravity": 25.0,
+             "run": {"rotate": {"spinup_turns": 0.5}, "discharge": {"frames": False}}}
+    assert scene_key(base, GRAVITY_KEYS) == scene_key(other, GRAVITY_KEYS)
+    other["run"]["rotate"]["spinup_turns"] = 1.0
+    assert scene_key(base, GRAVITY_KEYS) != scene_key(other, GRAVITY_KEYS)

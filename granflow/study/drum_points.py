@@ -12,6 +12,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from granflow import kinds
+
 from . import drum as dm
 from .collect import RunRecord
 
@@ -23,9 +25,14 @@ ENDWALL_KEYS = ("geometry.length", "geometry.end_walls")
 
 
 def scene_key(scene: dict[str, Any], drop: Iterable[str]) -> str:
-    """Pure: the scene (a scene.yaml dict) without the dotted keys ``drop``, as canonical JSON."""
+    """Pure: the scene (a scene.yaml dict) without the dotted keys ``drop``, as canonical JSON.
+    The run options of the other kinds' phases are left out too: they do nothing for this
+    scene, and runs written by different granflow versions spell their defaults differently
+    (a drum's ``run.discharge.frames`` null in one, false in the next)."""
     data = json.loads(json.dumps(scene, default=str))
-    for dotted in drop:
+    own = kinds.KINDS.get(str((data.get("geometry") or {}).get("kind")))
+    others = [k.phase_key for k in kinds.KINDS.values() if own is not None and k is not own]
+    for dotted in [*drop, *(f"run.{key}" for key in others)]:
         *path, last = dotted.split(".")
         node = data
         for k in path:
