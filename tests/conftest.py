@@ -14,9 +14,16 @@ from __future__ import annotations
 import functools
 import os
 import shutil
+import signal
 from pathlib import Path
 
 import pytest
+
+# A suite started in the background by a non-interactive shell (`make test &`) inherits SIGINT
+# ignored, and so would every granflow and engine process it starts: the interrupt tests need
+# Ctrl-C delivered, so the suite takes it back (a handled signal is reset to default at exec).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 SCENES = Path(__file__).resolve().parent / "scenes"
 ROOT = Path(__file__).resolve().parent.parent
