@@ -13,7 +13,7 @@ import pytest
 
 from granflow.analysis import synthetic
 from granflow.analysis.dumps import read_frames
-from granflow.analysis.heap import heap_angle
+from granflow.analysis.heap import NoHeap, heap_angle
 from granflow.core.errors import AnalysisError, SceneError
 from granflow.kinds.shapes import base_beads
 from granflow.run.pipeline import run_scene
@@ -47,6 +47,16 @@ def test_heap_angle_refuses_what_is_no_heap(tmp_path):
         heap_angle(frame_of(tmp_path, fr), 0.025)
     with pytest.raises(AnalysisError, match="flank spans fewer than 3"):
         heap_angle(frame_of(tmp_path, synthetic.heap(30.0, 0.005, 0.001)), 0.005)
+
+
+def test_beads_scattered_over_the_base_are_no_heap(tmp_path):
+    """Elastic beads poured from a height lie scattered, a layer deep: the reading says there
+    is no heap (a result the pile kind reports as such), not an angle of about zero."""
+    fr = synthetic.heap(30.0, 0.025, 0.001, seed=1)
+    fr.data = {k: v[:300].copy() for k, v in fr.data.items()}
+    fr.data["z"][:] = 0.0005  # every bead resting on the base
+    with pytest.raises(NoHeap, match="no heap: none of the 300 beads"):
+        heap_angle(frame_of(tmp_path, fr), 0.025)
 
 
 def test_base_beads_pave_the_disc_with_touching_beads():

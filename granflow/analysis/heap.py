@@ -36,6 +36,14 @@ SECTORS = 16
 HOLE_D = 1.0
 
 
+class NoHeap(AnalysisError):
+    """The beads on the base make no heap (a scattered layer): a result, not a failed analysis."""
+
+    def __init__(self, message: str, n_on_base: int) -> None:
+        super().__init__(message)
+        self.n_on_base = n_on_base
+
+
 @dataclass(frozen=True)
 class HeapAngle:
     angle_deg: float  # mean over sectors
@@ -84,6 +92,10 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     col_sec = np.minimum(((np.arctan2(cy, cx) + math.pi) / (2 * math.pi) * sectors).astype(int), sectors - 1)
     # the foot: where columns stop standing more than 1.5 d above the base (or the base's edge)
     tall = col_rho[col_top > 1.5 * d]
+    if tall.size == 0:
+        raise NoHeap(f"{frame.source}: no heap: none of the {int(on.sum())} beads on the base stands more than "
+                     "1.5 bead diameters high (they lie scattered, as elastic beads poured from a height do): "
+                     "there is no flank to measure", int(on.sum()))
     foot = min(base_radius, float(np.percentile(tall, 98)) + 0.5 * d) if tall.size else base_radius
     sel = (col_rho >= inner * foot) & (col_rho <= outer * foot)
     if (outer - inner) * foot < 3 * d:

@@ -20,6 +20,7 @@ base's top at z = 0.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -30,6 +31,10 @@ from granflow.core.fields import Positive, Strict
 
 from .base import PACKING_FRACTION, Common, Fail, Kind, Setup, Warn, steps
 from .shapes import Mesh, base_beads, cylinder_z, disc, segments_for
+
+class HeapWarning(UserWarning):
+    """The pile made no heap to measure."""
+
 
 HEAP = "heap.dump"
 BASE = "base.txt"  # the base beads' create_atoms commands, included by the deck
@@ -236,12 +241,17 @@ class PileKind(Kind):
 
     def analyse(self, scene: Any, plan: Any, run_dir: Path, early_stop: dict | None) -> dict[str, Any]:
         from granflow.analysis.dumps import read_frames
-        from granflow.analysis.heap import heap_angle
+        from granflow.analysis.heap import NoHeap, heap_angle
 
         frame = next(iter(read_frames(run_dir / HEAP)))
-        res = heap_angle(frame, plan.kind.base_radius)
-        out = {"kind": "pile", **res.to_dict(), "n_poured": plan.n_particles, "method": scene.geometry.method,
-               "base_radius_m": plan.kind.base_radius, "gravity_m_s2": plan.g}
+        common = {"kind": "pile", "n_poured": plan.n_particles, "method": scene.geometry.method,
+                  "base_radius_m": plan.kind.base_radius, "gravity_m_s2": plan.g}
+        try:
+            out = {**heap_angle(frame, plan.kind.base_radius).to_dict(), **common}
+        except NoHeap as e:  # the beads scattered: that is the run's answer, said, not an angle
+            warnings.warn(f"{scene.name}: {e}", HeapWarning, stacklevel=2)
+            out = {"angle_deg": None, "angle_stderr_deg": None, "regime": "no heap", "n_heap": e.n_on_base,
+                   "note": str(e), **common}
         if scene.geometry.method == "pour":
             out.update(pour_height_m=plan.kind.insert_zlo, pour_rate_kg_s=scene.run.heap.pour_rate)
         else:
@@ -250,10 +260,15 @@ class PileKind(Kind):
 
     def headline(self, results: dict[str, Any]) -> str:
         a, e = results.get("angle_deg"), results.get("angle_stderr_deg")
+        if a is None:
+            return (f"no heap: {results.get('n_heap', '?')} of {results.get('n_poured')} beads stayed on the base, "
+                    "none stacked more than 1.5 diameters high")
         return (f"static angle of repose {a:.2f} +/- {e or 0:.2f} deg ({results.get('n_heap')} of "
                 f"{results.get('n_poured')} beads on the base)")
 
     def answer(self, results: dict[str, Any]) -> str:
+        if results.get("angle_deg") is None:
+            return "no heap"
         return f"angle = {results['angle_deg']:.4g} +/- {results.get('angle_stderr_deg') or 0:.2g} deg"
 
     def resume_context(self, scene: Any, plan: Any, ck: Any) -> dict[str, Any]:

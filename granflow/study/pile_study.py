@@ -59,7 +59,8 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
     groups: dict[str, list[RunRecord]] = {}
     for r in recs:
         if r.results.get("angle_deg") is None:
-            st.notes.append(f"{r.label}: no angle in results.json; left out")
+            st.notes.append(f"{r.label} ({_setup(r)}): " + (r.results.get("note") or "no angle in results.json")
+                            + "; left out")
             continue
         groups.setdefault(scene_key(r.scene, FILL_KEYS), []).append(r)
     rows, pts = [], []
