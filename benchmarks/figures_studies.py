@@ -366,14 +366,25 @@ def headline_pile(results: Path = RESULTS) -> str:
     data = study(results, "pile-reference")
     check = next(c for c in data["checks"] if c["check"].startswith("static angle"))
     fills = [r for r in data["runs"] if set(r["overrides"]) == {"run.seed"}]
-    others = len(data["runs"]) - len(fills)
+    others = []
+    for r in data["runs"]:
+        if r in fills:
+            continue
+        o, res = r["overrides"], r["results"]
+        what = ("the pour" if o.get("geometry.method") == "pour" else
+                f"a lift at {o['run.heap.lift_speed'] * 1e3:g} mm/s" if "run.heap.lift_speed" in o else
+                "a smooth base" if o.get("geometry.base") == "smooth" else
+                f"base beads of {o['geometry.base_bead_diameter'] * 1e3:g} mm" if "geometry.base_bead_diameter" in o
+                else ", ".join(f"{k} = {v}" for k, v in o.items() if k != "run.seed"))
+        others.append(f"{what}: " + ("no heap (the beads scattered)" if res.get("angle_deg") is None
+                                     else f"{unc(res['angle_deg'], res['angle_stderr_deg'])} deg"))
     import yaml
 
     measured = yaml.safe_load((ROOT / "validation" / "pile_sunday2020.yaml").read_text())["measured"]
     return (f"{unc(check['value'], check['error'])} deg from {WORDS.get(len(fills), len(fills))} "
             f"fill{'s' if len(fills) != 1 else ''} of the main set-up (measured "
             f"{unc(measured['angle_deg'], measured['angle_err_deg'])} deg"
-            f"{'; ' + str(others) + ' set-up variation' + ('s' if others != 1 else '') + ' so far' if others else ''})")
+            f"{'; so far ' + '; '.join(others) if others else ''})")
 
 
 @block("drum-slices", "drum_slices.csv")
