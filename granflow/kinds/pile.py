@@ -108,7 +108,7 @@ class PileKind(Kind):
     measuring = ("lift", "rest")
     outputs = {"heap": HEAP}
     answers = {"angle_deg": "angle_stderr_deg"}
-    analysis_modules = ("granflow.analysis.heap", "granflow.analysis.dumps")
+    analysis_modules = ("granflow.analysis.heap",)  # the dump reader: granflow.run.pipeline.PRELOAD
     inputs = {"lining": BASE}
 
     def check(self, scene: Any, fail: Fail, warn: Warn) -> None:
