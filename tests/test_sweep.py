@@ -21,7 +21,7 @@ from granflow.cli import sweep as cli_sweep
 from granflow.scene.dotted import set_dotted
 from granflow.sweep import spec as sweep_spec
 from granflow.sweep import store
-from granflow.core.errors import SceneError
+from granflow.core.errors import GranflowError, SceneError
 from granflow.sweep.slurm import render_array_script
 from granflow.core.physics import seeds_from
 
@@ -331,6 +331,57 @@ def test_local_pool_interrupt_stops_children_and_keeps_finished(monkeypatch: pyt
     assert len(s.collect()) == 3
 
 
+def test_a_second_executor_is_refused_unless_it_joins_and_then_shares_the_points(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import threading
+
+    from granflow.sweep.local import run_command, run_local
+
+    s = _standin_sweep(monkeypatch, tmp_path, [0.1, 0.2, 0.3, 0.4])
+    runner = str(write_standin_runner(tmp_path / "py"))
+    cmd = lambda f, o, n: [runner, *run_command(f, o, n)[1:]]  # noqa: E731
+    monkeypatch.setenv("STANDIN_DELAY", "1.5")
+    first = threading.Thread(target=run_local, args=(s, s.todo()), kwargs={"jobs": 1, "command": cmd})
+    first.start()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and "start 0000" not in _log(tmp_path):
+        time.sleep(0.05)
+    with pytest.raises(GranflowError, match="add --join"):
+        run_local(s, s.todo(), jobs=1, command=cmd)
+    assert run_local(s, s.todo(), jobs=1, command=cmd, join=True) is False
+    first.join()
+    starts = sorted(ln for ln in _log(tmp_path) if ln.startswith("start"))
+    assert starts == ["start 0000", "start 0001", "start 0002", "start 0003"]  # each point once
+    assert set(s.statuses().values()) == {"done"}
+
+
+def test_a_point_another_granflow_process_runs_is_left_to_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    import fcntl
+
+    from granflow.run import rundir as real_rundir
+    from granflow.sweep.local import run_command, run_local, running_elsewhere
+
+    s = _standin_sweep(monkeypatch, tmp_path, [0.1, 0.2])
+    runner = str(write_standin_runner(tmp_path / "py"))
+    cmd = lambda f, o, n: [runner, *run_command(f, o, n)[1:]]  # noqa: E731
+    held = s.points[1]
+    held.run_dir.mkdir(parents=True)
+    fd = os.open(held.run_dir / real_rundir.LOCK, os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # as 'granflow run' holds its run directory
+        os.write(fd, b"424242 somehost")
+        assert running_elsewhere(s, held) == "pid 424242"
+        assert running_elsewhere(s, s.points[0]) is None
+        assert run_local(s, s.todo(), jobs=2, command=cmd) is False
+    finally:
+        os.close(fd)
+    assert "point 0001 is being run by pid 424242: left to it" in capsys.readouterr().err
+    assert [ln for ln in _log(tmp_path) if ln.startswith("start")] == ["start 0000"]
+    assert s.statuses() == {0: "done", 1: "missing"}  # not marked failed: it was never started here
+    assert running_elsewhere(s, held) is None
+
+
 # ---------------------------------------------------------------- CLI (no engine needed)
 
 def _cli(argv: list[str]) -> Any:
@@ -403,6 +454,9 @@ def test_cli_rejects_bad_arguments(tmp_path: Path) -> None:
         args.func(args)
     args = _cli(["sweep", str(f), "--np", "0"])
     with pytest.raises(SceneError, match="--np"):
+        args.func(args)
+    args = _cli(["sweep", str(f), "--join", "--executor", "slurm"])
+    with pytest.raises(SceneError, match="--join is for the local executor"):
         args.func(args)
     with pytest.raises(SceneError, match="no such sweep file"):
         args = _cli(["sweep", str(tmp_path / "nope.yaml")])

@@ -20,6 +20,7 @@ sweep file:
 
 examples:
   granflow sweep inputs/sweeps/example.yaml --jobs 2
+  granflow sweep inputs/sweeps/example.yaml --jobs 1 --join   # one more worker beside the first
   granflow sweep inputs/sweeps/example.yaml --executor slurm --dry-run
 """
 
@@ -37,6 +38,9 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                    help="local (default): a bounded pool of 'granflow run' processes; slurm: one job array")
     p.add_argument("--jobs", type=int, default=None,
                    help="local: runs side by side (default: cores // np)")
+    p.add_argument("--join", action="store_true",
+                   help="local: work beside a 'granflow sweep' already running this sweep, taking the "
+                        "points it has not started (more workers for a long sweep)")
     p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1; slurm: unless slurm.tasks is set)")
     p.add_argument("--out", type=Path, default=Path("runs"), help="output root holding run dirs and sweeps/ (default: runs)")
     p.add_argument("--dry-run", action="store_true",
@@ -62,6 +66,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise SceneError(f"--np must be at least 1, got {args.np}")
     if args.jobs is not None and args.jobs < 1:
         raise SceneError(f"--jobs must be at least 1, got {args.jobs}")
+    if args.join and args.executor != "local":
+        raise SceneError("--join is for the local executor (a Slurm sweep skips the points already queued)")
     spec = load_sweep(args.sweep_file)
     sweep = build_sweep(spec, Path(args.out), source=Path(args.sweep_file))
     sweep.write()
@@ -75,11 +81,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 print("  " + shlex.join(local.run_command(sweep.point_file(p), sweep.out_root, args.np)))
             return 0
         jobs = args.jobs or max(1, local.cpu_count() // args.np)
-        interrupted = local.run_local(sweep, todo, jobs=jobs, np=args.np)
+        interrupted = local.run_local(sweep, todo, jobs=jobs, np=args.np, join=args.join)
         table = sweep.collect()
         print(f"{sweep.summary()}; table: {len(table)} rows", flush=True)
         if interrupted:
             return 130
+        elsewhere = [p.tag for p in sweep.todo() if local.running_elsewhere(sweep, p)]
+        if elsewhere:
+            print(f"{len(elsewhere)} point(s) ({', '.join(elsewhere)}) still running in other granflow "
+                  "processes; run this command again once they finish to collect the whole table", flush=True)
     else:
         res = slurm.run_slurm(sweep, todo, np=args.np, dry_run=args.dry_run,
                                   follow=not args.no_follow, poll_s=args.poll)

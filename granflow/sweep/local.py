@@ -3,6 +3,11 @@
 Each point runs as ``python -m granflow run points/NNNN.yaml --out OUT --np NP --quiet`` and
 leaves ``status/NNNN.{started,done,failed}`` in the sweep folder; whether a point is done is
 decided by its run directory's manifest alone (granflow.sweep.store).
+
+One executor works on a sweep at a time, unless the others join it (``--join``): each executor
+claims a point (an flock on ``status/NNNN.claim``, held while the point runs) before starting
+it, and leaves alone the points another executor has claimed or whose run directory another
+granflow process is running.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from typing import TextIO
 
 from granflow.core import processes
 from granflow.core.errors import EngineNotFound, GranflowError
+from granflow.run.status import holder
 
 from .store import Point, Sweep
 
@@ -34,40 +40,82 @@ def run_command(point_file: Path, out_root: Path, np: int) -> list[str]:
 
 
 @contextmanager
-def sweep_lock(sweep: Sweep) -> Iterator[None]:
-    """Refuse a second executor working on the same sweep folder at the same time."""
+def sweep_lock(sweep: Sweep, join: bool = False) -> Iterator[None]:
+    """Refuse a second executor working on the same sweep folder at the same time, unless it joins."""
     sweep.dir.mkdir(parents=True, exist_ok=True)
+    if join:  # a joining executor shares the sweep; the point claims keep the executors apart
+        yield
+        return
     fh = open(sweep.dir / ".lock", "w")
     try:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise GranflowError(f"{sweep.dir}: another 'granflow sweep' is working on this sweep") from None
+            raise GranflowError(f"{sweep.dir}: another 'granflow sweep' is working on this sweep; add --join "
+                                "to run the points it has not started alongside it") from None
         yield
     finally:
         fh.close()
 
 
+def claim(sweep: Sweep, p: Point) -> int | None:
+    """A descriptor holding this executor's claim on point ``p``, or None where another holds it."""
+    (sweep.dir / "status").mkdir(parents=True, exist_ok=True)
+    fd = os.open(sweep.status_file(p, "claim"), os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def running_elsewhere(sweep: Sweep, p: Point) -> str | None:
+    """Who runs point ``p`` outside this executor ("another granflow sweep", "pid N"), else None."""
+    fd = claim(sweep, p)
+    if fd is None:
+        return "another granflow sweep"
+    os.close(fd)
+    return _run_by(p)
+
+
+def _run_by(p: Point) -> str | None:
+    """"pid N" of the granflow process running ``p``'s run directory, else None."""
+    who = holder(p.run_dir)
+    return None if who is None else f"pid {(who.split() or ['?'])[0]}"
+
+
 class _Progress:
     """done / running / failed of the points to run: a tqdm bar on a terminal, else a line per change."""
 
-    def __init__(self, total: int, stream: TextIO = sys.stderr) -> None:
+    def __init__(self, total: int, stream: TextIO | None = None) -> None:
         from tqdm import tqdm
 
+        stream = stream or sys.stderr  # looked up now: sys.stderr may have been replaced
         self.total, self.stream, self.last = total, stream, (-1, -1, -1)
+        self.elsewhere = 0
         self.bar = (tqdm(total=total, desc="sweep", unit="pt", file=stream, dynamic_ncols=True)
                     if total and stream.isatty() else None)
+
+    def left_to_others(self, text: str) -> None:
+        """One point fewer for this executor: another process runs it."""
+        self.elsewhere += 1
+        self.total -= 1
+        if self.bar is not None:
+            self.bar.total = self.total
+        self.note(text)
 
     def update(self, finished: int, running: int, failed: int) -> None:
         state = (finished, running, failed)
         if state == self.last:
             return
         self.last = state
+        others = f", {self.elsewhere} left to other processes" if self.elsewhere else ""
         if self.bar is not None:
-            self.bar.set_postfix_str(f"running {running}, failed {failed}", refresh=False)
+            self.bar.set_postfix_str(f"running {running}, failed {failed}{others}", refresh=False)
             self.bar.update(finished - self.bar.n)
         elif self.total:
-            print(f"sweep: {finished - failed}/{self.total} done, {running} running, {failed} failed",
+            print(f"sweep: {finished - failed}/{self.total} done, {running} running, {failed} failed{others}",
                   file=self.stream, flush=True)
 
     def note(self, text: str) -> None:
@@ -111,28 +159,39 @@ def stop_groups(procs: Sequence[subprocess.Popen[bytes]], grace_s: float = 5.0) 
 
 def run_local(sweep: Sweep, todo: Sequence[Point], *, jobs: int, np: int = 1,
               poll_s: float = 0.2,
-              command: Callable[[Path, Path, int], list[str]] = run_command) -> bool:
+              command: Callable[[Path, Path, int], list[str]] = run_command,
+              join: bool = False) -> bool:
     """Run ``todo`` with at most ``jobs`` processes; returns True if interrupted (Ctrl-C/TERM).
 
     Each child gets its own process group, so Ctrl-C reaches only this process,
     which then stops every running child's group and leaves finished points
     alone; interrupted points count as missing on the next run. ``command``
-    builds the argv for one point (default: ``run_command``).
+    builds the argv for one point (default: ``run_command``). ``join``: work beside
+    another executor of this sweep instead of refusing; in either case a point that
+    another process is running, or has finished meanwhile, is left alone.
     """
     if jobs < 1:
         raise GranflowError(f"--jobs must be at least 1, got {jobs}")
     queue = list(todo)
-    running: dict[int, tuple[Point, subprocess.Popen[bytes]]] = {}
+    running: dict[int, tuple[Point, subprocess.Popen[bytes], int]] = {}  # pid: point, child, claim
     finished = failed = 0
     progress = _Progress(len(queue))
     main_thread = threading.current_thread() is threading.main_thread()
     old_term = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
     interrupted = False
     try:
-        with sweep_lock(sweep):
+        with sweep_lock(sweep, join):
             while queue or running:
                 while queue and len(running) < jobs:
                     p = queue.pop(0)
+                    held = claim(sweep, p)
+                    who = "another granflow sweep" if held is None else _run_by(p)
+                    if who is not None or sweep.status(p) == "done":
+                        if held is not None:
+                            os.close(held)
+                        progress.left_to_others(f"point {p.tag} is being run by {who}: left to it" if who
+                                                else f"point {p.tag} was finished by another process")
+                        continue
                     sweep.clear_status(p)
                     sweep.status_file(p, "started").write_text(f"{time.time():.3f} local pid {os.getpid()}\n")
                     log = open(sweep.dir / "logs" / f"local_{p.tag}.out", "wb")
@@ -141,11 +200,12 @@ def run_local(sweep: Sweep, todo: Sequence[Point], *, jobs: int, np: int = 1,
                                                stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
                     except OSError as err:
                         sweep.clear_status(p)
+                        os.close(held)
                         raise EngineNotFound(f"cannot start a run for point {p.tag}: {err}") from None
                     finally:
                         log.close()
-                    running[proc.pid] = (p, proc)
-                for pid, (p, proc) in list(running.items()):
+                    running[proc.pid] = (p, proc, held)
+                for pid, (p, proc, held) in list(running.items()):
                     rc = proc.poll()
                     if rc is None:
                         continue
@@ -154,6 +214,7 @@ def run_local(sweep: Sweep, todo: Sequence[Point], *, jobs: int, np: int = 1,
                     failed += rc != 0
                     what = "done" if rc == 0 else "failed"
                     sweep.status_file(p, what).write_text(f"{time.time():.3f} exit {rc}\n")
+                    os.close(held)  # the point's status is written: another executor may take it now
                     if rc != 0:
                         log = sweep.dir / "logs" / f"local_{p.tag}.out"
                         progress.note(f"point {p.tag} failed (exit {rc}): {_last_line(log)} [log: {log}]")
@@ -165,9 +226,10 @@ def run_local(sweep: Sweep, todo: Sequence[Point], *, jobs: int, np: int = 1,
     finally:
         old_int = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
         try:  # interrupted (or an unexpected error): stop the children, never leave orphans
-            stop_groups([proc for _, proc in running.values()], grace_s=5.0 if interrupted else 1.0)
-            for p, _ in running.values():
+            stop_groups([proc for _, proc, _ in running.values()], grace_s=5.0 if interrupted else 1.0)
+            for p, _, held in running.values():
                 sweep.clear_status(p)  # neither done nor failed: missing on the next run
+                os.close(held)
             running.clear()
             progress.close()
         finally:
