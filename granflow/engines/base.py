@@ -47,6 +47,9 @@ class Engine(ABC):
         the kind's bed depth, for springs set at the weight of a grain column."""
         return {}
 
+    def write_inputs(self, scene: Any, dest: Path) -> None:
+        """Write the files this engine's deck reads besides meshes into ``dest`` (default: none)."""
+
     @abstractmethod
     def find(self) -> dict[str, Any]:
         """Where the engine is installed and its version (EngineNotFound if it is not)."""

@@ -20,6 +20,10 @@ __all__ = ["context", "contact_springs", "restitution_damping_ratio", "tangentia
 #: layered bed after the top-up rounds.
 INSERT_TRIES = 1000
 
+#: rolling_model -> the kinematics of granflow's LAMMPS plugin (pair_style rolling/chrono), its file
+PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative"}
+PLUGIN_FILE = "rollingchrono.so"  # loaded as ./rollingchrono.so: dlopen searches the library path for a bare name
+
 #: Rolling (EPSD, Ai et al. 2011) spring: k_roll = ROLLING_STIFFNESS_FACTOR mu_r^2 k_n.
 ROLLING_STIFFNESS_FACTOR = 2.25
 
@@ -112,14 +116,20 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
                                force=force)
 
     pp = springs(mat.restitution, plan.rolling_pp, mat.twisting_friction, wall=False)
+    kinematics = PLUGIN_KINEMATICS.get(mat.rolling_model or "") if mat.rolling_friction > 0 else None
     e_w, mu_w = mat.wall_value("restitution"), mat.wall_value("friction")
     mur_w, mut_w = mat.wall_value("rolling_friction"), mat.wall_value("twisting_friction")
     pw = springs(e_w, mur_w, mut_w, wall=True)
     common = dict(E=mat.youngs_modulus, nu=mat.poisson_ratio, x_t=x_t)
     return {
         "pair_model": _model_string(e=mat.restitution, mu=mat.friction, springs=pp,
-                                    rolling=mat.rolling_friction > 0, twisting=mat.twisting_friction > 0,
-                                    **common),
+                                    rolling=mat.rolling_friction > 0 and kinematics is None,
+                                    twisting=mat.twisting_friction > 0, **common),
+        # granflow's pair_style rolling/chrono over pair granular: mu_r on each particle's radius
+        "rolling_plugin": None if kinematics is None else {
+            "file": PLUGIN_FILE, "kinematics": kinematics, "rmax": fmt(parts.d_max / 2),
+            "coeff": f"{fmt(mat.rolling_friction)} {fmt(mat.youngs_modulus)} {fmt(mat.poisson_ratio)} "
+                     f"{fmt(mat.restitution)}"},
         "wall_model": _model_string(e=e_w, mu=mu_w, springs=pw, rolling=mur_w > 0, twisting=mut_w > 0,
                                     **common),
         # frictionless end caps: like LIGGGHTS' type 3, no sliding, rolling or twisting friction

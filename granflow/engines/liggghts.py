@@ -63,7 +63,9 @@ class Liggghts(Engine):
             fail("material.twisting_friction", "LIGGGHTS 3.8.0 has no twisting friction model; "
                  "set it to 0 or use engine: lammps")
         if mat.rolling_model is not None and mat.rolling_model not in ROLLING_MODELS:
-            fail("material.rolling_model", f"'{mat.rolling_model}' is the LAMMPS rolling model; "
+            what = ("granflow's LAMMPS plugin" if mat.rolling_model.startswith("chrono")
+                    else "the LAMMPS rolling model")
+            fail("material.rolling_model", f"'{mat.rolling_model}' is {what}; "
                  f"LIGGGHTS has {', '.join(ROLLING_MODELS)}")
         rolling = mat.rolling_friction > 0 or (mat.wall.rolling_friction or 0) > 0
         if rolling and mat.rolling_model == "epsd" and mat.rolling_damping is None:

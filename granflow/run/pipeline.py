@@ -84,6 +84,7 @@ def render(scene: Scene, dest: Path) -> Rendered:
     beads = scene.kind.wall_beads(scene, plan)
     if beads is not None:
         write_beads(beads[0], dest / scene.kind.inputs["lining"])
+    scene.engine_spec.write_inputs(scene, dest)
     deck = dest / scene.engine_spec.deck_name
     atomic_write_text(deck, render_deck(scene, deck_context(scene, plan, mesh_names(meshes))))
     for folder in scene.kind.output_dirs:

@@ -41,8 +41,10 @@ class Material(Strict):
     restitution: Restitution  # normal coefficient of restitution
     friction: NonNegative  # sliding (Coulomb) friction coefficient
     rolling_friction: NonNegative = 0.0  # dimensionless mu_r
-    #: LIGGGHTS: cdt | epsd | epsd2; LAMMPS: sds. None = the engine's default.
-    rolling_model: Literal["cdt", "epsd", "epsd2", "sds"] | None = None
+    #: LIGGGHTS: cdt | epsd | epsd2; LAMMPS: sds, or chrono (the drum reference's code: Chrono's
+    #: SMC torque on the spins' contact-point velocity) and chrono-relative (the same torque on
+    #: the relative rotation, as CDT), both granflow's plugin. None = the engine's default.
+    rolling_model: Literal["cdt", "epsd", "epsd2", "sds", "chrono", "chrono-relative"] | None = None
     #: Rolling viscous damping eta_r (LIGGGHTS epsd only).
     rolling_damping: NonNegative | None = None
     #: the lever arm of the rolling torque mu_r |F_n| R that rolling_friction is defined with:
