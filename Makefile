@@ -110,8 +110,9 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, and t
 	$(GRANFLOW) sweep $(VALIDATION)/drum_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2
 
-pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle (~1.2 core-hours)
+pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle, then the reference code's rolling torque on LAMMPS (~1.2 + ~1.5 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2
 
 calibrate: setup ## rolling friction calibrated on the measured pile, then the blind drum prediction (issue 19; ~1.3 h on 2 cores + ~12 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS) --predict
@@ -123,6 +124,6 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	$(GRANFLOW) report $(VALIDATION)/hopper_beverloo.yaml $(VALIDATION)/hopper_beverloo_no_rolling.yaml \
 	  $(VALIDATION)/hopper_conical.yaml \
 	  $(VALIDATION)/tumbler_froude.yaml $(VALIDATION)/drum_reference.yaml $(VALIDATION)/drum_endwalls.yaml \
-	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/pile_reference.yaml \
+	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml \
 	  $(VALIDATION)/calibrate_pile.yaml $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-r-*) \
 	  --runs $(RUNS) --allow-incomplete -o validation/report --results validation/results

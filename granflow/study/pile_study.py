@@ -18,7 +18,8 @@ from .reference import PileReference, load_pile_reference
 
 #: what the sensitivity table varies
 SET_UP_KEYS = ("geometry.method", "run.heap.lift_speed", "run.heap.pour_height", "run.heap.pour_rate",
-               "geometry.base", "geometry.base_bead_diameter", "run.fill.max_time")
+               "geometry.base", "geometry.base_bead_diameter", "run.fill.max_time", "engine",
+               "material.rolling_model")
 
 
 def build(name: str, source: str, recs: list[RunRecord], everything: list[RunRecord]) -> Study:
@@ -51,7 +52,9 @@ def _setup(r: RunRecord) -> str:
         height = r.results.get("pour_height_m") or heap.get("pour_height")
         how = (f"poured at {float(heap.get('pour_rate', 0.01)) * 1e3:.3g} g/s from "
                + (f"{float(height) * 1e3:.3g} mm" if height else "the default height"))
-    return f"{base} base, {how}"
+    engine, rolling = r.scene.get("engine") or "liggghts", _dig(r.scene, "material.rolling_model")
+    model = "" if engine == "liggghts" and rolling in (None, "cdt") else f", {engine} {rolling or 'default'} rolling"
+    return f"{base} base, {how}{model}"
 
 
 def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference) -> Study:
