@@ -2,8 +2,11 @@
 
     python -m benchmarks.calibration [--scene inputs/tumbler.yaml] [--profile fast] [--truth 0.09]
 
-A target is made with granflow itself: the scene run at ``--key`` = ``--truth`` from its own
-fill (``--target-seed``); its result and standard error are the target. Then the same
+A target is made with granflow itself: the scene run at ``--key`` = ``--truth`` from fills of
+its own (``--target-fills``, seeds from ``--target-seed``); their mean is the target, its error
+the larger of the runs' own errors and their scatter (a single run's error bar, from its time
+series, misses the fill-to-fill scatter: the first benchmark's single target read 1 deg below
+the evaluations' mean response at the truth, with an error of 0.33 deg). Then the same
 calibration runs with the Gaussian-process search (gp), a plain coarse-to-fine grid and
 CMA-ES, each with the same budget on the same problem; every evaluation is its own fill.
 Evaluations to answer: the number after which the answer stays within ``--within`` of the
@@ -96,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--within", type=float, default=0.01)
     ap.add_argument("--budget", type=int, default=15)
     ap.add_argument("--target-seed", type=int, default=9001)
+    ap.add_argument("--target-fills", type=int, default=3,
+                    help="fills the target is the mean of (seeds --target-seed, +1, ...; default 3): its error is "
+                         "the larger of their own errors' and their scatter's standard error")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench" / "calibration")
     ap.add_argument("--synthetic-only", action="store_true", help="only the engine-free comparison")
@@ -123,17 +129,26 @@ def engine_comparison(args: argparse.Namespace) -> tuple[dict[str, Any], list[di
     work.mkdir(parents=True, exist_ok=True)
     scene_file = work / "scene.yaml"
     atomic_write_text(scene_file, yaml.safe_dump(base, sort_keys=False))
-    truth_scene = json.loads(json.dumps(base))
-    set_dotted(truth_scene, args.key, args.truth)
-    set_dotted(truth_scene, "run.seed", args.target_seed)
-    truth_scene["name"] = f"{base['name']}-target"
-    res = run_scene(scene_from_dict(truth_scene, args.scene.parent), work, progress=False)
     kind = base["geometry"]["kind"]
     from granflow import kinds
 
     result_key = next(iter(kinds.get(kind).answers))
-    target = {"value": float(res.results[result_key]), "error": float(res.results[kinds.get(kind).answers[result_key]]),
-              "result": result_key, "run_dir": str(res.run_dir), "cost_core_s": float(res.manifest["wall_time_s"])}
+    values, errors, dirs, cost = [], [], [], 0.0
+    for k in range(args.target_fills):  # fills of their own: a measured target's error holds its scatter
+        truth_scene = json.loads(json.dumps(base))
+        set_dotted(truth_scene, args.key, args.truth)
+        set_dotted(truth_scene, "run.seed", args.target_seed + k)
+        truth_scene["name"] = f"{base['name']}-target"
+        res = run_scene(scene_from_dict(truth_scene, args.scene.parent), work, progress=False)
+        values.append(float(res.results[result_key]))
+        errors.append(float(res.results[kinds.get(kind).answers[result_key]]))
+        dirs.append(str(res.run_dir))
+        cost += float(res.manifest["wall_time_s"])
+    n = len(values)
+    own = math.sqrt(sum(e * e for e in errors)) / n
+    scatter = statistics.stdev(values) / math.sqrt(n) if n > 1 else 0.0
+    target = {"value": statistics.fmean(values), "error": max(own, scatter), "result": result_key,
+              "fills": values, "fill_errors": errors, "run_dir": ";".join(dirs), "cost_core_s": cost}
     rows = []
     for opt in OPTIMISERS:
         cal_file = work / f"calibration-{opt}.yaml"
@@ -171,9 +186,11 @@ def report(args: argparse.Namespace, target: dict[str, Any] | None, rows: list[d
              f"Parameter {args.key} in [{args.bounds[0]:g}, {args.bounds[1]:g}]; truth {args.truth:g}; an answer counts "
              f"once it stays within {args.within:g} of the truth for every later evaluation.\n"]
     if target is not None:
-        lines += [f"Target: the scene run at {args.key} = {args.truth:g} (run.seed {args.target_seed}): "
-                  f"{target['result']} = {target['value']:.4g} ± {target['error']:.2g} "
-                  f"({Path(target['run_dir']).name}).\n",
+        fills = ", ".join(f"{v:.4g} ± {e:.2g}" for v, e in zip(target["fills"], target["fill_errors"]))
+        lines += [f"Target: the scene run at {args.key} = {args.truth:g} from {len(target['fills'])} fills "
+                  f"(run.seed {args.target_seed} on: {fills}): {target['result']} = {target['value']:.4g} ± "
+                  f"{target['error']:.2g}, the larger of the runs' own errors and their scatter "
+                  f"({', '.join(Path(d).name for d in target['run_dir'].split(';'))}).\n",
                   "| optimiser | evaluations | evaluations to answer | answer | 1 sigma interval | covers the truth "
                   "| cost [core-s] |", "|---|---:|---:|---:|---|---|---:|"]
         for r in rows:
