@@ -351,13 +351,26 @@ def headline_drum(results: Path = RESULTS) -> str:
     return "; ".join(parts) if parts else "no point has finished yet"
 
 
-@block("pile-reference-table", source("pile-reference"))
-def pile_reference_table(results: Path = RESULTS) -> str:
-    """The pile study's table against the measured static angle, as the report shows it."""
-    tab = next(t for t in study(results, "pile-reference")["tables"] if t["title"].startswith("Static angle"))
+def _study_table(results: Path, name: str, title: str) -> str:
+    """A study's table whose title starts with ``title``, as the report shows it (markdown)."""
+    tab = next(t for t in study(results, name)["tables"] if t["title"].startswith(title))
     lines = ["| " + " | ".join(tab["columns"]) + " |", "|" + "---|" * len(tab["columns"])]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in tab["rows"]]
     return "\n".join(lines)
+
+
+@block("pile-reference-table", source("pile-reference"))
+def pile_reference_table(results: Path = RESULTS) -> str:
+    """The pile study's table against the measured static angle, as the report shows it."""
+    return _study_table(results, "pile-reference", "Static angle")
+
+
+@block("pile-rolling-table", source("pile-rolling"))
+def pile_rolling_table(results: Path = RESULTS) -> str:
+    """The main heap with the reference code's rolling torque (granflow's LAMMPS plugin), both
+    kinematics, and LAMMPS' SDS: the report's table and how the angle moves between them."""
+    return (_study_table(results, "pile-rolling", "Static angle") + "\n\n"
+            + _study_table(results, "pile-rolling", "How the angle moves"))
 
 
 @block("headline-pile", source("pile-reference"))

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +99,32 @@ def test_pile_scenes_are_checked_before_they_run():
         scene_from_dict(tiny(geometry__method="pour", geometry__cylinder_diameter=0.02))
 
 
+def test_a_heap_still_moving_is_said_to_be_creeping(tmp_path):
+    """The deck stops waiting for the heap after run.settle.max_time; the reading then says the
+    heap had not come to rest (its beads' kinetic energy from the dump), not a settled angle."""
+    from granflow.kinds.pile import HeapWarning, _rest
+    from granflow.scene.plan import make_plan
+
+    scene = scene_from_dict(tiny())
+    plan = make_plan(scene)
+    fr = synthetic.heap(30.0, 0.025, 0.001, seed=2)
+    n = len(fr.data["x"])
+    mass = 2500.0 * math.pi / 6 * 0.001**3
+    for speed, settled in ((0.0, True), (math.sqrt(2 * 5 * plan.ke_threshold / (n * mass)), False)):
+        fr.data.update(vx=np.full(n, speed), vy=np.zeros(n), vz=np.zeros(n))
+        frame = frame_of(tmp_path, fr)
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            out = _rest(scene, plan, frame)
+        assert out["settled"] is settled
+        assert out["rest_ke_J"] == pytest.approx(0.5 * n * mass * speed**2, rel=1e-6, abs=1e-30)
+        creeping = [w for w in seen if issubclass(w.category, HeapWarning)]
+        if settled:
+            assert not creeping and "note" not in out
+        else:
+            assert "5.0 times the settle threshold" in out["note"] and "still creeping" in str(creeping[0].message)
+
+
 @pytest.fixture(scope="module")
 def piles(tmp_path_factory):
     out = tmp_path_factory.mktemp("piles")
@@ -112,6 +139,7 @@ def test_a_heap_stands_on_its_base(piles):
     res = rough.results
     assert 5.0 < res["angle_deg"] < 45.0 and res["angle_stderr_deg"] > 0
     assert 0 < res["n_heap"] <= res["n_poured"]
+    assert res["settled"] is True and 0 <= res["rest_ke_J"]
     frame = next(iter(read_frames(rough.run_dir / "heap.dump")))
     assert frame.natoms == res["n_poured"]  # the grains only: the base beads are not dumped
     rho, z = np.hypot(frame.column("x"), frame.column("y")), frame.column("z")

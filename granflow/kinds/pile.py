@@ -252,6 +252,10 @@ class PileKind(Kind):
             warnings.warn(f"{scene.name}: {e}", HeapWarning, stacklevel=2)
             out = {"angle_deg": None, "angle_stderr_deg": None, "regime": "no heap", "n_heap": e.n_on_base,
                    "note": str(e), **common}
+        rest = _rest(scene, plan, frame)
+        if "note" in rest and "note" in out:
+            rest["note"] = f"{out['note']}; {rest['note']}"
+        out.update(rest)
         if scene.geometry.method == "pour":
             out.update(pour_height_m=plan.kind.insert_zlo, pour_rate_kg_s=scene.run.heap.pour_rate)
         else:
@@ -276,6 +280,26 @@ class PileKind(Kind):
 
     def cut_outputs(self, run_dir: Path, plan: Any, ctx: dict[str, Any], step: int) -> None:
         (run_dir / HEAP).unlink(missing_ok=True)
+
+
+def _rest(scene: Any, plan: Any, frame: Any) -> dict[str, Any]:
+    """Whether the dumped heap had come to rest: its beads' translational kinetic energy [J]
+    against the settle threshold (the deck stops waiting after run.settle.max_time either way)."""
+    import numpy as np
+
+    if not frame.has("vx", "vy", "vz"):
+        return {}
+    r = frame.radii(plan.d_mean)
+    v2 = frame.column("vx") ** 2 + frame.column("vy") ** 2 + frame.column("vz") ** 2
+    ke = float(0.5 * np.sum(scene.material.density * 4.0 / 3.0 * math.pi * r**3 * v2))
+    out: dict[str, Any] = {"rest_ke_J": ke, "settled": bool(ke <= plan.ke_threshold * 1.001)}
+    if not out["settled"]:
+        note = (f"the heap had not come to rest within run.settle.max_time: its beads' kinetic energy "
+                f"{ke:.2g} J is {ke / plan.ke_threshold:.1f} times the settle threshold {plan.ke_threshold:.2g} J, "
+                "so this is the angle of a heap still creeping")
+        warnings.warn(f"{scene.name}: {note}", HeapWarning, stacklevel=3)
+        out["note"] = note
+    return out
 
 
 KIND = PileKind()

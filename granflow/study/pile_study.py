@@ -66,6 +66,9 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
                             + "; left out")
             continue
         groups.setdefault(scene_key(r.scene, FILL_KEYS), []).append(r)
+    for r in recs:
+        if r.results.get("settled") is False and r.results.get("angle_deg") is not None:
+            st.notes.append(f"{r.label} ({_setup(r)}): {r.results.get('note')}")
     rows, pts = [], []
     for grp in groups.values():
         angles = [float(r.results["angle_deg"]) for r in grp]
