@@ -28,7 +28,6 @@ from .logwatch import LogFollower, LogState
 __all__ = ["ENGINE", "Sample", "run_deck", "lammps_version", "find_lammps", "blowup_guard", "split_commands"]
 
 ROLLING_MODELS = ("sds", "chrono", "chrono-relative")
-PLUGIN_MODELS = lammps_contact.PLUGIN_KINEMATICS  # granflow's rolling/chrono plugin
 
 
 def _sample_from_log(state: LogState) -> Sample:
@@ -134,7 +133,7 @@ class Lammps(Engine):
         if mat.rolling_model is not None and mat.rolling_model not in ROLLING_MODELS:
             fail("material.rolling_model", f"'{mat.rolling_model}' is a LIGGGHTS model; LAMMPS has "
                  f"{', '.join(ROLLING_MODELS)}")
-        if mat.rolling_model in PLUGIN_MODELS and mat.rolling_radius != "particle":
+        if mat.rolling_model in lammps_contact.PLUGIN_KINEMATICS and mat.rolling_radius != "particle":
             fail("material.rolling_radius", f"rolling_model '{mat.rolling_model}' puts the torque on each "
                  "particle's own radius, as the reference's code: set rolling_radius: particle")
         if mat.rolling_damping is not None:
@@ -144,7 +143,7 @@ class Lammps(Engine):
         return lammps_contact.context(scene, plan, bed_depth)
 
     def write_inputs(self, scene: Any, dest: Path) -> None:
-        if scene.material.rolling_on and scene.material.rolling_model in PLUGIN_MODELS:
+        if lammps_contact.plugin_kinematics(scene.material) is not None:  # the deck loads it
             from .lammps_plugin_build import build_plugin
 
             build_plugin(dest / lammps_contact.PLUGIN_FILE)

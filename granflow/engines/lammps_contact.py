@@ -24,6 +24,11 @@ INSERT_TRIES = 1000
 PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative"}
 PLUGIN_FILE = "rollingchrono.so"  # loaded as ./rollingchrono.so: dlopen searches the library path for a bare name
 
+def plugin_kinematics(mat: Any) -> str | None:
+    """The kinematics of granflow's rolling/chrono plugin where the scene's grains use it, else None."""
+    return PLUGIN_KINEMATICS.get(mat.rolling_model or "") if mat.rolling_friction > 0 else None
+
+
 #: Rolling (EPSD, Ai et al. 2011) spring: k_roll = ROLLING_STIFFNESS_FACTOR mu_r^2 k_n.
 ROLLING_STIFFNESS_FACTOR = 2.25
 
@@ -116,7 +121,7 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
                                force=force)
 
     pp = springs(mat.restitution, plan.rolling_pp, mat.twisting_friction, wall=False)
-    kinematics = PLUGIN_KINEMATICS.get(mat.rolling_model or "") if mat.rolling_friction > 0 else None
+    kinematics = plugin_kinematics(mat)
     e_w, mu_w = mat.wall_value("restitution"), mat.wall_value("friction")
     mur_w, mut_w = mat.wall_value("rolling_friction"), mat.wall_value("twisting_friction")
     pw = springs(e_w, mur_w, mut_w, wall=True)

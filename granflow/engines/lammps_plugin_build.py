@@ -20,8 +20,9 @@ from granflow.core import paths
 from granflow.core.errors import EngineNotFound
 from granflow.core.files import replacing
 
+from .lammps_contact import PLUGIN_FILE
+
 SOURCES = ("pair_rolling_chrono.cpp", "pair_rolling_chrono.h", "plugin.cpp")
-PLUGIN = "rollingchrono.so"
 SOURCE_DIR = Path(__file__).resolve().parent / "lammps_plugin"
 
 
@@ -63,7 +64,7 @@ def build_plugin(dest: Path) -> Path:
     key.update(str(lammps_dir).encode())
     key.update(str((lammps_dir / "liblammps.so").stat().st_mtime_ns if (lammps_dir / "liblammps.so").exists()
                    else 0).encode())
-    built = paths.user_cache_dir() / "lammps-plugins" / key.hexdigest()[:16] / PLUGIN
+    built = paths.user_cache_dir() / "lammps-plugins" / key.hexdigest()[:16] / PLUGIN_FILE
     if not built.exists():
         built.parent.mkdir(parents=True, exist_ok=True)
         mpi = _mpi_include()
