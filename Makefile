@@ -114,8 +114,9 @@ pile: setup ## the pile study (issue 19): heaps of the drum reference's grains a
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2
 
-calibrate: setup ## rolling friction calibrated on the measured pile, then the blind drum prediction (issue 19; ~1.3 h on 2 cores + ~12 core-hours)
-	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS) --predict
+calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~12 core-hours)
+	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
+	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile_friction.yaml --out $(RUNS) --predict
 
 calibrate-bench: setup ## calibration on a known answer: gp, grid and CMA-ES on the default drum -> benchmarks/results/calibration.* (~1.5 core-hours)
 	$(PY) -m benchmarks.calibration --out $(RUNS)/bench/calibration
@@ -125,5 +126,6 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	  $(VALIDATION)/hopper_conical.yaml \
 	  $(VALIDATION)/tumbler_froude.yaml $(VALIDATION)/drum_reference.yaml $(VALIDATION)/drum_endwalls.yaml \
 	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml \
-	  $(VALIDATION)/calibrate_pile.yaml $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-r-*) \
+	  $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
+	  $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*) \
 	  --runs $(RUNS) --allow-incomplete -o validation/report --results validation/results

@@ -4,6 +4,7 @@ one-line refusals of bad calibration files."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -13,9 +14,10 @@ import pytest
 import yaml
 
 from granflow.calibrate.loop import calibrate, folder
-from granflow.calibrate.search import Evaluation, Search, grid_order
+from granflow.calibrate.search import Evaluation, Search, grid_order, shortfall
 from granflow.calibrate.spec import CalibrationError, load_calibration
 from granflow.cli import main
+from granflow.study.calibration_study import calibration_study
 from granflow.sweep import local
 
 SCENES = Path(__file__).resolve().parent / "scenes"
@@ -123,6 +125,25 @@ def test_the_answer_interval_holds_the_targets_error_bar():
     assert ans.noise_sd[0] < 0.3 and not any(ans.at_bound)
 
 
+def test_a_target_out_of_reach_is_said_and_not_answered_with_confidence():
+    """A heap that saturates 5 deg below its target: the closest point is not a calibrated value."""
+    search = Search([0.0], [0.3], [(25.2, 0.8)], seed=1)
+    rng = np.random.default_rng(5)
+    xs = [(x,) for x in (0.15, 0.05, 0.25, 0.28)]
+    evals = [Evaluation(j, x, j, [20.4 - 20.0 * (x[0] - 0.18) ** 2 + rng.normal(0, 0.3)], [0.45])
+             for j, x in enumerate(xs)]
+    assert not search.out_of_reach(evals[:2])  # not judged before the space-filling start is done
+    ans = search.answer(evals)
+    assert ans.reached == (False,) and ans.chi2_min > 16
+    assert search.out_of_reach(evals)
+    rec = {"targets": [{"name": "pile angle", "value": 25.2, "error": 0.8}], "answer": dataclasses.asdict(ans)}
+    assert shortfall(rec).startswith("pile angle at best 20.") and "against 25.2 +/- 0.8" in shortfall(rec)
+    # the same runs against a target inside their range: reached, nothing said
+    near = Search([0.0], [0.3], [(20.0, 0.8)], seed=1)
+    assert near.answer(evals).reached == (True,) and not near.out_of_reach(evals)
+    assert shortfall({**rec, "answer": dataclasses.asdict(near.answer(evals))}) == ""
+
+
 def test_grid_order_spreads_every_prefix():
     g = grid_order(1, 7)[:, 0]
     assert list(g[:3]) == [0.5, 0.25, 0.75] and len(set(g)) == 7
@@ -163,3 +184,24 @@ def test_calibration_runs_resumes_and_never_repeats_a_run(tmp_path, interrupting
     assert 0.0 <= lo <= rec["answer"]["x"][0] <= hi <= 0.2
     assert (here / "calibration.png").stat().st_size > 5000 and (here / "evaluations.csv").exists()
     assert "tiny-drum: material.rolling_friction = " in capsys.readouterr().out
+
+    # the same three runs against a target no rolling friction gives: no blind prediction from it
+    (tmp_path / "predict.yaml").write_text(yaml.safe_dump(
+        {"name": "tiny-prediction", "base": "drum.yaml", "points": [{"run.seed": 7}]}))
+    far = load_calibration(write_cal(tmp_path, targets=[{"value": 80.0, "error": 0.5}], predict=["predict.yaml"]))
+    assert main(["calibrate", str(far.source), "--out", str(out), "--predict"]) == 1
+    std = capsys.readouterr()
+    assert "the targets are not reached" in std.err and "no blind prediction made" in std.err, std.err
+    assert "Traceback" not in std.err
+    missed = json.loads((folder(far, out) / "calibration.json").read_text())
+    assert missed["reached"] is False and missed["answer"]["reached"] == [False]
+    assert [e["run_dirs"] for e in missed["evaluations"]] == [e["run_dirs"] for e in rec["evaluations"]]
+    assert not list((out / "sweeps").glob("tiny-prediction*"))
+    # the report says so: a failed check, and no prediction announced
+    st = calibration_study(folder(far, out), missed)
+    reach = [c for c in st.checks if "reached at the answer" in c.name]
+    assert [c.status for c in reach] == ["fail"] and reach[0].target_value == 80.0
+    assert any("not reached" in n and "no blind prediction" in n for n in st.notes)
+    assert not any(n.startswith("blind prediction with") for n in st.notes)
+    ok = calibration_study(folder(cal, out), rec)
+    assert [c.status for c in ok.checks if "reached" in c.name] == ["pass"]

@@ -26,7 +26,7 @@ from granflow.run import rundir
 from granflow.sweep.spec import SweepSpec
 from granflow.sweep.store import build_sweep
 
-from .search import Answer, Evaluation, Search, cma_popsize
+from .search import REACH_Z, Answer, Evaluation, Search, cma_popsize
 from .spec import Calibration, Target
 
 CALIBRATION_JSON = "calibration.json"
@@ -76,6 +76,10 @@ def calibrate(cal: Calibration, out_root: Path, runner: Runner, stream: TextIO =
         if not any(e.ok for e in new):
             record["stopped"] = "a whole round of runs failed"
             break
+        if search.out_of_reach(evals):
+            record["stopped"] = (f"the targets are out of reach: no point of the box comes within "
+                                 f"{REACH_Z:g} sigma of every target")
+            break
         if record["converged"]:
             record["stopped"] = f"the answer's interval is within the tolerance ({cal.tolerance:g})"
             break
@@ -105,10 +109,12 @@ def answer_of(cal: Calibration, search: Search, evals: list[Evaluation]) -> Answ
 
 
 def converged(cal: Calibration, answer: Answer | None) -> bool:
-    """The interval is inside the tolerance and off the bounds (0 tolerance: never)."""
+    """The targets are reached and the interval is inside the tolerance and off the bounds
+    (0 tolerance: never)."""
     if answer is None or cal.tolerance <= 0:
         return False
-    return all(h <= cal.tolerance for h in answer.half_width()) and not any(answer.at_bound)
+    return (all(answer.reached) and all(h <= cal.tolerance for h in answer.half_width())
+            and not any(answer.at_bound))
 
 
 def _run_round(cal: Calibration, new: list[Evaluation], out_root: Path, runner: Runner) -> bool:
@@ -159,6 +165,7 @@ def _record(cal: Calibration, evals: list[Evaluation], answer: Answer | None, do
         "answer": None if answer is None else asdict(answer),
         "expect": {k: list(v) for k, v in cal.expect.items()},
         "predict": [str(p) for p in cal.predict],
+        "reached": bool(answer and all(answer.reached)),
         "converged": done,
     }
 

@@ -55,8 +55,15 @@ def plot(cal: Calibration, search: Search, evals: Sequence[Evaluation], answer: 
         ax.plot([], [], color="C2", lw=1.5, label=f"answer {answer.x[0]:.4g} [{answer.low[0]:.4g}, {answer.high[0]:.4g}]")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.suptitle(f"calibration {cal.name} ({cal.optimiser}, {len(evals)} evaluations)", fontsize=10)
+    _title(fig, f"calibration {cal.name} ({cal.optimiser}, {len(evals)} evaluations)", answer)
     return save_png(fig, path, dpi=110)
+
+
+def _title(fig, title: str, answer: Answer | None) -> None:
+    """The figure's title, in red with a second line where the answer misses a target."""
+    missed = answer is not None and not all(answer.reached)
+    fig.suptitle(title + ("\ntargets not reached: the answer is only the closest point" if missed else ""),
+                 fontsize=10, color="C3" if missed else "black")
 
 
 def _plot2(cal: Calibration, search: Search, ok: Sequence[Evaluation], sur, answer: Answer | None):
@@ -79,5 +86,5 @@ def _plot2(cal: Calibration, search: Search, ok: Sequence[Evaluation], sur, answ
     ax.set_xlabel(cal.parameters[0].key)
     ax.set_ylabel(cal.parameters[1].key)
     ax.legend(fontsize=7)
-    fig.suptitle(f"calibration {cal.name} ({cal.optimiser})", fontsize=10)
+    _title(fig, f"calibration {cal.name} ({cal.optimiser})", answer)
     return fig

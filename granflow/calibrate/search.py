@@ -10,7 +10,12 @@ result against the parameters. The answer minimises
 
 (mu_i, s_i: the surrogate's mean and its uncertainty; t_i +/- sigma_i: the target), and its
 interval is where chi2 <= chi2_min + 1 (2.30 for two parameters): it holds the target's
-error bar and what the noisy runs leave unknown about the response.
+error bar and what the noisy runs leave unknown about the response. That interval means
+something only where the targets are reached: a target counts as reached when the surrogate at
+the answer, or a run by its own error bar, is within 2 sqrt(sigma_i^2 + s_i^2) of it (both
+must miss: the surrogate's uncertainty leaves out that of its mean level). Where neither any
+point of the box nor any run reaches every target, the box holds no calibrated value (the
+answer is then only the closest point).
 
 - ``gp``: Bayesian optimisation. A small space-filling start, then each round first the
   surrogate's best point (least chi2: a run there narrows the interval most), then the most
@@ -33,6 +38,7 @@ import numpy as np
 
 #: chi2 rise that bounds the answer's interval, by the number of parameters (1 sigma)
 DELTA_CHI2 = {1: 1.0, 2: 2.30}
+REACH_Z = 2.0  # a target is reached within this many combined sigmas (target's error and surrogate's)
 MIN_SEPARATION = 0.1  # of the unit box, between the points of one round
 REPEAT_SEPARATION = 0.01  # of the unit box, from a point already run (runs there are other fills)
 
@@ -63,9 +69,19 @@ class Answer:
     at_bound: tuple[bool, ...]  # the interval reaches a bound of the search
     noise_sd: tuple[float, ...]  # per target: the scatter of single runs the surrogate learned
     prediction: tuple[tuple[float, float], ...]  # per target: surrogate mean and sd at x
+    reached: tuple[bool, ...] = ()  # per target: the surrogate at x within REACH_Z sigmas of it
 
     def half_width(self) -> tuple[float, ...]:
         return tuple((h - lo) / 2 for lo, h in zip(self.low, self.high))
+
+
+def shortfall(rec: dict) -> str:
+    """The targets a calibration record's answer does not reach, in words ('' when all are)."""
+    ans = rec.get("answer") or {}
+    return "; ".join(f"{t['name']} at best {m:.4g} +/- {sd:.2g} against {t['value']:g} +/- {t['error']:g} "
+                     f"({abs(m - t['value']) / (t['error']**2 + sd**2) ** 0.5:.1f} sigma)"
+                     for t, (m, sd), ok in zip(rec["targets"], ans.get("prediction", ()), ans.get("reached", ()))
+                     if not ok)
 
 
 class Surrogate:
@@ -151,9 +167,36 @@ class Search:
     def chi2(self, sur: list[Surrogate], u: np.ndarray) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
         preds = [s.predict(u) for s in sur]
         total = np.zeros(len(u))
-        for (m, sd), (t, e) in zip(preds, self.targets):
-            total += (m - t) ** 2 / (e**2 + sd**2)
+        for z in self._z(preds):
+            total += z**2
         return total, preds
+
+    def _z(self, preds: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
+        """Per target: how many combined sigmas the surrogate is from it."""
+        return [np.abs(m - t) / np.sqrt(e**2 + sd**2) for (m, sd), (t, e) in zip(preds, self.targets)]
+
+    def measured_z(self, e: Evaluation) -> list[float]:
+        """Per target: how many combined sigmas (the target's error and the run's own) a run is from it."""
+        return [abs(v - t) / math.sqrt(er**2 + (ve or 0.0) ** 2)
+                for v, ve, (t, er) in zip(e.values, e.errors, self.targets)]
+
+    def _run_reaches(self, evals: Sequence[Evaluation]) -> list[bool]:
+        """Per target: some run is within REACH_Z sigmas of it."""
+        zs = [self.measured_z(e) for e in evals if e.ok]
+        return [any(z[i] <= REACH_Z for z in zs) for i in range(len(self.targets))]
+
+    def out_of_reach(self, evals: Sequence[Evaluation]) -> bool:
+        """True when, after the space-filling start, neither any point of the box (even where the
+        surrogate is uncertain) nor any run reaches every target: more runs would only refine
+        the closest miss."""
+        sur = self.surrogates(evals)
+        ok = [e for e in evals if e.ok]
+        if sur is None or len(ok) < len(self.start()):
+            return False
+        if any(all(z <= REACH_Z for z in self.measured_z(e)) for e in ok):
+            return False
+        _, preds = self.chi2(sur, self.cand)
+        return not np.all(np.array(self._z(preds)) <= REACH_Z, axis=0).any()
 
     def answer(self, evals: Sequence[Evaluation]) -> Answer | None:
         sur = self.surrogates(evals)
@@ -168,7 +211,9 @@ class Search:
                       tuple(from_unit(lo_u, self.lows, self.highs).tolist()),
                       tuple(from_unit(hi_u, self.lows, self.highs).tolist()), float(c2[best]), at_bound,
                       tuple(s.noise_sd for s in sur),
-                      tuple((float(m[best]), float(sd[best])) for m, sd in preds))
+                      tuple((float(m[best]), float(sd[best])) for m, sd in preds),
+                      tuple(bool(z[best] <= REACH_Z) or run for z, run in zip(self._z(preds),
+                                                                               self._run_reaches(evals))))
 
     # -- proposals ---------------------------------------------------------
     def start(self) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import sys
 from pathlib import Path
 
 
@@ -38,6 +39,7 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """0 when the calibration ended with an answer (converged or not: the record says)."""
     from granflow.calibrate.loop import calibrate, folder
+    from granflow.calibrate.search import shortfall
     from granflow.calibrate.predict import predict
     from granflow.calibrate.spec import CalibrationError, load_calibration
     from granflow.sweep import local, slurm
@@ -59,6 +61,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     record = calibrate(cal, args.out, runner)
     here = folder(cal, args.out)
     ans = record.get("answer")
+    missed = shortfall(record) if ans else ""
     if args.json:
         print(json.dumps({"folder": str(here), **record}, indent=2, default=str))
     elif ans:
@@ -68,6 +71,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
               f"({record['stopped']}); {here / 'calibration.json'}")
     else:
         print(f"{cal.name}: no answer ({record['stopped']}); {here}")
+    if missed:
+        print(f"granflow: warning: {cal.name}: the targets are not reached, so the answer is only the closest "
+              f"point of the box, not a calibrated value: {missed}", file=sys.stderr)
+    if args.predict and missed:
+        raise CalibrationError(f"{cal.name} does not reproduce its targets ({missed}): no blind prediction made "
+                               "from it; widen the bounds or calibrate another parameter")
     if args.predict and ans:
         for sweep_dir in predict(cal, ans["x"], args.out, runner):
             print(f"prediction: {sweep_dir}")

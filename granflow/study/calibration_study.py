@@ -7,6 +7,8 @@ import base64
 from pathlib import Path
 from typing import Any
 
+from granflow.calibrate.search import REACH_Z, shortfall
+
 from .model import Check, Figure, Study, Table, fmt_num, status_of
 
 
@@ -40,6 +42,16 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
                                arows, "The answer minimises chi2 = sum (surrogate - target)^2 / (error^2 + "
                                "surrogate sd^2) over the box; its interval is where chi2 rises by 1 (2.3 for two "
                                f"parameters). At the answer the surrogate predicts {pred}."))
+        for t, (m, sd), ok in zip(targets, ans["prediction"], ans.get("reached", ())):
+            st.checks.append(Check(f"{t['name']} reached at the answer ({rec['name']})",
+                                   f"|surrogate - target| <= {REACH_Z:g} sqrt(error^2 + surrogate sd^2) "
+                                   f"(target {t['value']:g} ± {t['error']:g})", f"{m:.4g} ± {sd:.2g}",
+                                   status_of(ok), "the calibration's own target", "calibration", number=m,
+                                   error=sd, target_value=t["value"]))
+        if rec.get("reached") is False:
+            st.notes.append(f"the targets are not reached ({shortfall(rec)}): the answer above is only the "
+                            "closest point of the box, not a calibrated value, and no blind prediction is made "
+                            "from it")
         for k, (lo, hi) in (rec.get("expect") or {}).items():
             x = ans["x"][params.index(k)]
             st.checks.append(Check(f"{k} recovered ({rec['name']})", f"answer in [{lo:g}, {hi:g}]", f"{x:.4g}",
@@ -53,7 +65,7 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
         st.figures.append(Figure(f"Calibration {rec['name']}", "Each target's result against the parameter with the "
                                  "surrogate (±2 sigma) and the target's band; below, chi2 and the answer with its "
                                  "interval.", base64.b64encode(png.read_bytes()).decode("ascii")))
-    for p in rec.get("predict") or []:
+    for p in (rec.get("predict") or []) if rec.get("reached") is not False else []:
         st.notes.append(f"blind prediction with the calibrated values: the sweep {Path(p).name} run with "
                         "'granflow calibrate --predict' (its study is reported beside the others)")
     return st

@@ -1,11 +1,12 @@
 # The blind drum prediction (issue 19): the reference drum series at 1 g (drum_reference.yaml's
-# points, each from its own fill) with the rolling friction that `granflow calibrate
-# calibrate_pile.yaml --predict` sets from the pile; run as the sweep
-# drum-prediction-calibrated-pile-mu-r. Beside it in the report: the same drum at the nominal
-# mu_r = 0.09 (drum_reference.yaml) and the reference's angles. Cost on one core: Fr 0.1 ~1.3 h,
+# points, each from its own fill) with the friction that `granflow calibrate
+# calibrate_pile_friction.yaml --predict` sets from the pile (or calibrate_pile.yaml's rolling
+# friction, where that one reaches the pile); run as the sweep
+# drum-prediction-calibrated-<calibration>. Beside it in the report: the same drum at the
+# nominal friction (drum_reference.yaml) and the reference's angles. Cost on one core: Fr 0.1 ~1.3 h,
 # 5e-2 ~1.8 h, 1e-2 ~3.6 h, 1e-3 ~5.5 h (drum_reference.yaml's measured rate).
 name: drum-prediction
-description: the reference drum at 1 g with the rolling friction calibrated on the pile
+description: the reference drum at 1 g with the friction calibrated on the pile
 base: drum_base.yaml
 points:
   - {geometry.froude: 1.0e-1, run.seed: 306}
