@@ -69,7 +69,7 @@ class Answer:
     at_bound: tuple[bool, ...]  # the interval reaches a bound of the search
     noise_sd: tuple[float, ...]  # per target: the scatter of single runs the surrogate learned
     prediction: tuple[tuple[float, float], ...]  # per target: surrogate mean and sd at x
-    reached: tuple[bool, ...] = ()  # per target: the surrogate at x within REACH_Z sigmas of it
+    reached: tuple[bool, ...] = ()  # per target: the surrogate at x, or a run, within REACH_Z sigmas of it
 
     def half_width(self) -> tuple[float, ...]:
         return tuple((h - lo) / 2 for lo, h in zip(self.low, self.high))

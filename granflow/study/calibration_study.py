@@ -44,8 +44,8 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
                                f"parameters). At the answer the surrogate predicts {pred}."))
         for t, (m, sd), ok in zip(targets, ans["prediction"], ans.get("reached", ())):
             st.checks.append(Check(f"{t['name']} reached at the answer ({rec['name']})",
-                                   f"|surrogate - target| <= {REACH_Z:g} sqrt(error^2 + surrogate sd^2) "
-                                   f"(target {t['value']:g} ± {t['error']:g})", f"{m:.4g} ± {sd:.2g}",
+                                   f"the surrogate at the answer, or a run, within {REACH_Z:g} sqrt(error^2 + "
+                                   f"its sd^2) of the target {t['value']:g} ± {t['error']:g}", f"{m:.4g} ± {sd:.2g}",
                                    status_of(ok), "the calibration's own target", "calibration", number=m,
                                    error=sd, target_value=t["value"]))
         if rec.get("reached") is False:
