@@ -89,6 +89,28 @@ def test_holder_sees_a_held_lock_and_leaves_a_free_one_free(tmp_path: Path):
         pass
 
 
+def test_an_engine_still_ending_after_its_run_is_not_a_run_going(tmp_path: Path):
+    # an engine (or OpenMPI's orted) inherits the run's lock and may outlive the run by a moment
+    import fcntl
+    import os
+
+    from granflow.core import processes
+
+    d = tmp_path / "hopper-x"
+    with rundir.locked(d):
+        child = processes.start(["sleep", "30"])
+        assert holder(d) is not None  # the run itself is going
+    try:
+        fd = os.open(d / rundir.LOCK, os.O_RDONLY)
+        with pytest.raises(BlockingIOError):  # the lock is still held, by the child alone
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        os.close(fd)
+        assert holder(d) is None
+    finally:
+        child.kill()
+        child.wait()
+
+
 def test_run_dirs_are_found_below_the_folder_but_not_inside_attempts_kept_aside(tmp_path: Path):
     for p in ("a/hopper-1", "a/b/tumbler-2", rundir.SUPERSEDED + "/hopper-3-x", "a/hopper-1/dump/deep"):
         (tmp_path / p).mkdir(parents=True)

@@ -122,6 +122,15 @@ def _alive(pid: str, host: str) -> bool:
     return True
 
 
+def ended_holder(text: str, run_dir: Path) -> bool:
+    """Whether a held lock whose file reads ``text`` belongs to no granflow run still going: its
+    granflow is gone, or is this process and holds no run of ``run_dir`` (an engine, or a helper
+    it spawned such as OpenMPI's singleton ``orted``, that inherited the lock is still ending)."""
+    pid, host = _holder(text)
+    ours = pid == str(os.getpid()) and host == socket.gethostname()
+    return not _alive(pid, host) or (ours and not holding(os.path.realpath(run_dir)))
+
+
 @contextmanager
 def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
     """Exclusive lock on a run directory; released (also by the kernel) when the holder exits.
@@ -146,14 +155,12 @@ def locked(run_dir: Path, orphan_wait_s: float = 15.0) -> Iterator[None]:
                     holder, host = _holder((run_dir / LOCK).read_text())
                 except OSError:
                     holder, host = "?", socket.gethostname()
-                # held for this process, but by no run of it still going: an earlier run's engine is ending
-                ours = holder == str(os.getpid()) and host == socket.gethostname() and not holding(key)
-                if _alive(holder, host) and not ours:
+                if not ended_holder(f"{holder} {host}", run_dir):
                     where = "" if host == socket.gethostname() else f" on {host}"
                     raise RunDirError(f"{run_dir}: another granflow process (pid {holder}{where}) is running this "
                                       "scene; wait for it or stop it") from None
                 if time.monotonic() > deadline:
-                    who = "this process" if ours else "no longer running"
+                    who = "this process" if holder == str(os.getpid()) else "no longer running"
                     raise RunDirError(f"{run_dir}: an engine started by granflow (pid {holder}, {who}) still holds "
                                       f"the run directory; stop it (fuser -k {run_dir / LOCK}) and run again") from None
                 time.sleep(0.2)

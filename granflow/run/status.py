@@ -45,7 +45,8 @@ def run_dirs(out: Path) -> list[Path]:
 
 
 def holder(run_dir: Path) -> str | None:
-    """``"pid host"`` of the granflow process running ``run_dir`` (it holds the lock), else None."""
+    """``"pid host"`` of the granflow process running ``run_dir`` (it holds the lock), else None:
+    also where only an engine of a finished or killed granflow, still ending, holds it."""
     lock = run_dir / rundir.LOCK
     if not lock.exists():
         return None
@@ -54,7 +55,8 @@ def holder(run_dir: Path) -> str | None:
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except BlockingIOError:
-            return lock.read_text().strip() or "?"
+            text = lock.read_text().strip()
+            return None if text and rundir.ended_holder(text, run_dir) else (text or "?")
         fcntl.flock(fd, fcntl.LOCK_UN)
         return None
     finally:
