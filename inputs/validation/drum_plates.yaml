@@ -1,0 +1,20 @@
+# The end plates' friction as the reference's code would have applied it (issue 18).
+# Chrono combines the materials of a contact's two bodies by its composition strategy, whose
+# default takes the smaller friction (ChMaterialCompositionStrategy::CombineFriction is a
+# min; ChMaterialSurfaceSMC.cpp builds mu_eff from it; the multicore SMC contact container
+# uses it for every contact). So grains of mu 0.16 meet walls of mu 0.45 at 0.16, unless the
+# code overrode the strategy, which the 2020 paper does not say (the first author's later
+# drum, cecilysunday/chrono-isae, does not: its grains of 0.40 meet its plates of 0.45 at
+# 0.40). drum_base.yaml's plates carry the stated 0.45; this point repeats the thinnest drum
+# of drum_endwalls.yaml (plates 5 d apart, 42.70 +/- 0.23 deg at Fr 1e-2, the one that met the
+# reference's 41.4) with the plates at 0.16, the friction Chrono's default would have used.
+# Restitution is combined the same way: min(0.97, 0.82) = 0.82, as drum_base.yaml already has.
+# Cost: ~0.7 core-hours (7 434 beads, 420 000 steps).
+#   granflow sweep inputs/validation/drum_plates.yaml --out runs
+name: drum-plates
+description: the thinnest reference drum (plates 5 d apart) with the plates' friction at Chrono's combined 0.16
+base: drum_base.yaml
+points:
+  - {geometry.length: 0.005, material.wall.friction: 0.16}
+slurm:
+  time: "04:00:00"
