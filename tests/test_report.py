@@ -241,6 +241,65 @@ def test_sweep_directory_with_a_missing_point(tiny_runs, tmp_path):
     assert rep.studies[0].runs[0]["overrides"] == "geometry.orifice_diameter = 0.008"
 
 
+def test_a_point_whose_run_is_not_here_is_taken_as_its_results_file_recorded_it(tiny_runs, tmp_path):
+    # a report made on another machine (or a fresh clone) keeps the finished runs it cannot see
+    out = tmp_path / "out"
+    done = out / tiny_runs["hopper"].run_dir.name
+    shutil.copytree(tiny_runs["hopper"].run_dir, done)
+    sweep_dir = out / "sweeps" / "mini-0000"
+    sweep_dir.mkdir(parents=True)
+    points = {"sweep": "mini", "points": {"0000": {"scene_id": "x", "run_dir": str(done),
+                                                   "overrides": {"geometry.orifice_diameter": 0.008}}}}
+    (sweep_dir / "points.json").write_text(json.dumps(points))
+    results = tmp_path / "results"
+    first = study_report.build_report(collect.collect([sweep_dir], results_dir=results))  # no file yet
+    study_report.write_results(first, results)
+    written = json.loads((results / "mini.json").read_text())
+    shutil.rmtree(done)  # the run directory is gone; its results file is not
+    with pytest.raises(RunDirError, match="no such run directory"):
+        collect.collect([sweep_dir])
+    inputs = collect.collect([sweep_dir], results_dir=results)
+    [rec] = inputs.studies["mini"]
+    assert rec.recorded == str(results / "mini.json") and rec.run_dir == done and not rec.run_dir.exists()
+    assert rec.overrides == {"geometry.orifice_diameter": 0.008} and rec.results == written["runs"][0]["results"]
+    again = study_report.build_report(inputs)
+    assert [c.to_json("mini") for c in again.studies[0].checks] == written["checks"]
+    assert [t.rows for t in again.studies[0].tables] == [t["rows"] for t in written["tables"]]
+    assert any("1 of 1 runs as" in n and "mini.json recorded them" in n for n in again.studies[0].notes)
+    study_report.write_results(again, results)
+    assert json.loads((results / "mini.json").read_text())["runs"] == written["runs"]  # nothing lost
+    # a point of another scene is not taken for it: the run folder's name is the scene's hash
+    points["points"]["0000"]["run_dir"] = str(out / "hopper-000000000000")
+    (sweep_dir / "points.json").write_text(json.dumps(points))
+    with pytest.raises(RunDirError, match="1 of 1 points are not complete runs .point 0000"):
+        collect.collect([sweep_dir], results_dir=results)
+    with pytest.raises(collect.ReportError, match="none of the inputs holds a complete run .point 0000"):
+        collect.collect([sweep_dir], results_dir=results, allow_incomplete=True)
+
+
+def test_a_study_none_of_whose_runs_is_here_is_shown_as_its_file_holds_it(tiny_runs, tmp_path):
+    study = Path(__file__).resolve().parent.parent / "inputs" / "validation" / "hopper_beverloo.yaml"
+    results = tmp_path / "results"
+    results.mkdir()
+    check = {"study": "hopper-beverloo", "check": "fitted k", "value": 1.6, "error": 0.1, "target": 1.5,
+             "tolerance": 0.5, "unit": None, "rule": "1.0 to 2.0", "pass": True, "source": "s", "confidence": "assumed"}
+    data = {"study": "hopper-beverloo", "kind": "hopper", "source": "runs/sweeps/x", "engines": ["liggghts: 3.8.0"],
+            "runs": [], "checks": [check], "tables": [{"title": "T", "columns": ["a"], "rows": [["1"]], "note": ""}],
+            "notes": [], "written": "2026-12-01", "command": "converted by hand"}
+    (results / "hopper-beverloo.json").write_text(json.dumps(data))
+    inputs = collect.collect([study, tiny_runs["tumbler"].run_dir], runs_root=tmp_path, results_dir=results)
+    assert inputs.as_recorded == {"hopper-beverloo": results / "hopper-beverloo.json"} and not inputs.skipped
+    rep = study_report.build_report(inputs)
+    st = next(s for s in rep.studies if s.name == "hopper-beverloo")
+    assert [c.to_json(st.name) for c in st.checks] == [check] and st.checks[0].status == "pass"
+    assert st.tables[0].rows == [["1"]] and "as recorded in" in st.notes[-1]
+    html, md = study_report.write_report(rep, tmp_path / "rep")
+    assert "hopper-beverloo" in md.read_text() and "fitted k" in html.read_text()
+    written = study_report.write_results(rep, results)
+    assert results / "hopper-beverloo.json" not in written  # kept as it was
+    assert json.loads((results / "hopper-beverloo.json").read_text())["command"] == "converted by hand"
+
+
 def test_cli_subcommand_writes_both_files(tiny_runs, tmp_path, capsys):
     parser = argparse.ArgumentParser(prog="granflow")
     cli_report.register(parser.add_subparsers())

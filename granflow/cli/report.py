@@ -21,7 +21,9 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
                         "yet) instead of refusing")
     p.add_argument("--results", type=Path, metavar="DIR",
                    help="also write each study's results (per-run rows, checks, tables) to DIR/<study>.json; "
-                        "a study not in this report keeps its file (make report: validation/results)")
+                        "a study not in this report keeps its file (make report: validation/results). A sweep "
+                        "point whose run directory is not under --runs is taken as DIR's file recorded the same "
+                        "scene, so a report made on another machine keeps every finished run")
     p.add_argument("--title", default="granflow validation report")
     p.set_defaults(func=cmd_report)
     return p
@@ -32,7 +34,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from granflow.study.collect import collect
     from granflow.study.report import build_report, write_report, write_results
 
-    inputs = collect(args.inputs, runs_root=args.runs, allow_incomplete=args.allow_incomplete)
+    inputs = collect(args.inputs, runs_root=args.runs, allow_incomplete=args.allow_incomplete,
+                     results_dir=args.results)
     report = build_report(inputs, title=args.title)
     html, md = write_report(report, args.output)
     if args.results is not None:

@@ -4,6 +4,7 @@ each run read from its manifest, results and scene (only complete, intact runs).
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -31,6 +32,7 @@ class RunRecord:
     scene: dict[str, Any]
     study: str
     overrides: dict[str, Any] = field(default_factory=dict)
+    recorded: str = ""  # the results file it was rebuilt from, where its run directory is not here
 
     @property
     def kind(self) -> str:
@@ -54,6 +56,45 @@ class Inputs:
     sources: dict[str, str]
     skipped: dict[str, list[str]]
     calibrations: list[tuple[Path, dict[str, Any]]] = field(default_factory=list)  # (folder, calibration.json)
+    recorded: dict[str, str] = field(default_factory=dict)  # study -> the results file some of its runs came from
+    as_recorded: dict[str, Path] = field(default_factory=dict)  # study -> its results file, none of its runs here
+
+
+def results_name(study: str) -> str:
+    """A study's results file name: its name with anything but letters, digits, '-' and '_' as '_'."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", study).strip("_") + ".json"
+
+
+def recorded_rows(results_dir: Path, study: str) -> tuple[Path | None, dict[str, dict[str, Any]]]:
+    """The runs a study's results file in ``results_dir`` recorded (``model.run_row``), by run
+    folder name (``<kind>-<scene id>``: the scene's content hash), and that file; also from the
+    files of the study's per-kind parts (``study (kind)``)."""
+    found: Path | None = None
+    rows: dict[str, dict[str, Any]] = {}
+    for name in [study] + [f"{study} ({k})" for k in kinds.KINDS]:
+        path = results_dir / results_name(name)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        if not isinstance(data, dict):
+            continue
+        found = found or path
+        for row in data.get("runs") or []:
+            if isinstance(row, dict) and isinstance(row.get("results"), dict) and isinstance(row.get("scene"), dict):
+                rows.setdefault(str(row.get("run")), row)
+    return found, rows
+
+
+def record_from_row(row: dict[str, Any], run_dir: Path, study: str, overrides: dict[str, Any],
+                    source: Path) -> RunRecord:
+    """A run as its study's results file recorded it, for a point whose run directory is not
+    here (another machine, a fresh clone): its results and scene as the run wrote them."""
+    cost = "engine_cpu_s" if row.get("cost_measure") == "cpu" else "engine_core_s"
+    manifest = {k: row.get(k) for k in ("kind", "name", "engine", "engine_version", "np", "steps",
+                                        "wall_time_s", "granflow_version")}
+    manifest.update({"scene_id": run_dir.name.rsplit("-", 1)[-1], cost: row.get("engine_core_s")})
+    return RunRecord(run_dir, manifest, row["results"], row["scene"], study, dict(overrides), recorded=str(source))
 
 
 def read_run(run_dir: Path, study: str, overrides: dict[str, Any] | None = None) -> RunRecord:
@@ -96,86 +137,119 @@ def _sweep_runs(sweep_dir: Path) -> tuple[str, list[tuple[Path, dict[str, Any], 
     return str(index.get("sweep", sweep_dir.name)), runs
 
 
-def _sweep_file_dir(path: Path, runs_root: Path) -> Path:
+def _sweep_file_runs(path: Path, runs_root: Path) -> tuple[str, list[tuple[Path, dict[str, Any], str]], Path | None]:
+    """(sweep name, [(run dir, overrides, point tag)], its sweep directory or None where it
+    does not exist) of a sweep file: the points as they would run under ``runs_root``."""
     sweep = build_sweep(load_sweep(path), runs_root)
-    if not (sweep.dir / "points.json").exists():
-        raise ReportError(f"{path}: its sweep directory {sweep.dir} does not exist under {runs_root}; "
-                          f"run 'granflow sweep {path} --out {runs_root}' first")
-    return sweep.dir
+    if (sweep.dir / "points.json").exists():
+        return (*_sweep_runs(sweep.dir), sweep.dir)
+    return sweep.spec.name, [(p.run_dir, p.overrides, f"{p.index:04d}") for p in sweep.points], None
+
+
+@dataclass
+class _Found:
+    """What :func:`collect` has found so far."""
+
+    studies: dict[str, list[RunRecord]] = field(default_factory=dict)
+    sources: dict[str, str] = field(default_factory=dict)
+    skipped: dict[str, list[str]] = field(default_factory=dict)
+    seen: set[tuple[str, Path]] = field(default_factory=set)  # a run may belong to several studies, once to each
+    calibrations: list[tuple[Path, dict[str, Any]]] = field(default_factory=list)
+    recorded: dict[str, str] = field(default_factory=dict)
+    as_recorded: dict[str, Path] = field(default_factory=dict)
+
+    def add(self, study: str, rec: RunRecord) -> None:
+        if (study, rec.run_dir.resolve()) not in self.seen:
+            self.seen.add((study, rec.run_dir.resolve()))
+            self.studies.setdefault(study, []).append(rec)
+
+
+def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict[str, Any], str]],
+               sweep_dir: Path | None, runs_root: Path, allow_incomplete: bool, results_dir: Path | None) -> None:
+    """A sweep's points into ``found``: each from its run directory, or, where that is not a
+    complete run, as the study's results file in ``results_dir`` recorded the same scene."""
+    file, rows = recorded_rows(results_dir, name) if results_dir is not None else (None, {})
+    here = [rd for rd, _, _ in runs if rd.name in rows or (rd / rundir.MANIFEST).exists()]
+    if not here and file is not None and not rows:
+        # nothing of it here but a results file with no runs of other scenes: the study as that file has it
+        found.as_recorded[name] = file
+        return
+    if sweep_dir is None and not any(rd.name in rows for rd, _, _ in runs):
+        msg = (f"{path}: its sweep directory does not exist under {runs_root}; "
+               f"run 'granflow sweep {path} --out {runs_root}' first")
+        if not allow_incomplete:
+            raise ReportError(msg)
+        found.skipped.setdefault(path.stem, []).append(msg)
+        return
+    found.sources[name] = str(sweep_dir or path)
+    bad = []
+    for rd, overrides, tag in runs:
+        try:
+            rec = read_run(rd, name, overrides)
+        except RunDirError as e:
+            if rd.name not in rows or file is None:
+                bad.append(f"point {tag}: {e}")
+                continue
+            rec = record_from_row(rows[rd.name], rd, name, overrides, file)
+            found.recorded[name] = str(file)
+        found.add(name, rec)
+    if bad and not allow_incomplete:
+        raise RunDirError(f"{path}: {len(bad)} of {len(runs)} points are not complete runs "
+                          f"({bad[0]}); finish the sweep or pass --allow-incomplete")
+    if bad:
+        found.skipped[name] = bad
+    if not found.studies.get(name) and not allow_incomplete:
+        raise RunDirError(f"{path}: no point of this sweep is a complete run")
 
 
 def collect(paths: Sequence[Path | str], *, runs_root: Path | str = "runs",
-            allow_incomplete: bool = False) -> Inputs:
+            allow_incomplete: bool = False, results_dir: Path | str | None = None) -> Inputs:
     """Find the runs behind each input path.
 
     A sweep with incomplete points raises RunDirError listing them, unless
     ``allow_incomplete``: then they are left out and named in the report (as is
-    a sweep file whose sweep was never run).
+    a sweep file whose sweep was never run). With ``results_dir`` (``make report``:
+    validation/results), a point whose run directory is not here is taken as its study's
+    results file there recorded the same scene (same run folder name), marked ``recorded``.
     """
     if not paths:
         raise ReportError("no inputs: give sweep directories, sweep files or run directories")
-    studies: dict[str, list[RunRecord]] = {}
-    sources: dict[str, str] = {}
-    skipped: dict[str, list[str]] = {}
-    seen: set[tuple[str, Path]] = set()  # a run may belong to several studies, once to each
-    calibrations: list[tuple[Path, dict[str, Any]]] = []
+    runs_root = Path(runs_root)
+    results = Path(results_dir) if results_dir is not None else None
+    found = _Found()
     for raw in paths:
         path = Path(raw)
-        cal = _calibration(path, Path(runs_root))
+        cal = _calibration(path, runs_root)
         if cal is not None:
             if cal[1] is None:
                 if not allow_incomplete:
                     raise ReportError(f"{path}: the calibration has not run yet ({cal[0]} is missing): run "
                                       f"'granflow calibrate {path} --out {runs_root}' first")
-                skipped.setdefault(path.stem, []).append(f"calibration not run yet ({cal[0]})")
+                found.skipped.setdefault(path.stem, []).append(f"calibration not run yet ({cal[0]})")
             else:
-                calibrations.append((cal[0], cal[1]))
+                found.calibrations.append((cal[0], cal[1]))
             continue
         if path.is_file() and path.suffix in (".yaml", ".yml"):
-            try:
-                path = _sweep_file_dir(path, Path(runs_root))
-            except ReportError as e:
-                if not allow_incomplete:
-                    raise
-                skipped.setdefault(path.stem, []).append(str(e))
-                continue
-        if not path.exists():
+            name, runs, sweep_dir = _sweep_file_runs(path, runs_root)
+            _add_sweep(found, path, name, runs, sweep_dir, runs_root, allow_incomplete, results)
+        elif not path.exists():
             raise ReportError(f"{path}: no such sweep or run directory")
-        if (path / "points.json").is_file():
+        elif (path / "points.json").is_file():
             name, runs = _sweep_runs(path)
-            sources[name] = str(path)
-            bad = []
-            for rd, overrides, tag in runs:
-                try:
-                    rec = read_run(rd, name, overrides)
-                except RunDirError as e:
-                    bad.append(f"point {tag}: {e}")
-                    continue
-                if (name, rd.resolve()) not in seen:
-                    seen.add((name, rd.resolve()))
-                    studies.setdefault(name, []).append(rec)
-            if bad and not allow_incomplete:
-                raise RunDirError(f"{path}: {len(bad)} of {len(runs)} points are not complete runs "
-                                  f"({bad[0]}); finish the sweep or pass --allow-incomplete")
-            if bad:
-                skipped[name] = bad
-            if not studies.get(name) and not allow_incomplete:
-                raise RunDirError(f"{path}: no point of this sweep is a complete run")
+            _add_sweep(found, path, name, runs, path, runs_root, allow_incomplete, results)
         elif path.is_dir() and ((path / rundir.MANIFEST).exists() or (path / rundir.SCENE_JSON).exists()
                                 or (path / rundir.FAILED).exists()):
             rec = read_run(path, "")
             rec.study = f"{rec.kind}-runs"
-            sources.setdefault(rec.study, "run directories given on the command line")
-            if (rec.study, path.resolve()) not in seen:
-                seen.add((rec.study, path.resolve()))
-                studies.setdefault(rec.study, []).append(rec)
+            found.sources.setdefault(rec.study, "run directories given on the command line")
+            found.add(rec.study, rec)
         else:
             raise ReportError(f"{path}: neither a sweep directory (points.json) nor a run directory "
                               f"({rundir.MANIFEST})")
-    if not studies and not calibrations:
+    if not found.studies and not found.calibrations and not found.as_recorded:
         raise ReportError("none of the inputs holds a complete run"
-                          + (f" ({next(iter(skipped.values()))[0]})" if skipped else ""))
-    return Inputs(studies, sources, skipped, calibrations)
+                          + (f" ({next(iter(found.skipped.values()))[0]})" if found.skipped else ""))
+    return Inputs(found.studies, found.sources, found.skipped, found.calibrations, found.recorded, found.as_recorded)
 
 
 def _calibration(path: Path, runs_root: Path) -> tuple[Path, dict[str, Any] | None] | None:

@@ -114,6 +114,8 @@ def pictures(pts: Sequence[Point]) -> tuple[list[Figure], list[str]]:
     out, notes = [], []
     for p in pts:
         for r in p.records:
+            if r.recorded:  # no run directory here to draw from (the study's note says so)
+                continue
             try:
                 fig = picture(r.run_dir)
             except (GranflowError, OSError, ValueError) as e:

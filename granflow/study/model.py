@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -54,6 +55,17 @@ class Check:
                 "pass": None if self.status == "n/a" else self.status == "pass",
                 "source": self.source, "confidence": self.confidence}
 
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> "Check":
+        """A check as checks.json (or a results file) lists it: :meth:`to_json` read back."""
+        num = d.get("value") if isinstance(d.get("value"), (int, float)) else None
+        target = d.get("target") if isinstance(d.get("target"), (int, float)) else None
+        return cls(name=str(d.get("check", "?")), target=str(d.get("rule") or d.get("target") or ""),
+                   value=pm(num, d.get("error")) if num is not None else str(d.get("value")),
+                   status=status_of(d.get("pass")), source=str(d.get("source") or ""),
+                   confidence=str(d.get("confidence") or ""), number=num, error=d.get("error"),
+                   target_value=target, tolerance=d.get("tolerance"), unit=str(d.get("unit") or ""))
+
 
 @dataclass
 class Study:
@@ -69,6 +81,7 @@ class Study:
     checks: list[Check] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     rows: list[dict[str, Any]] = field(default_factory=list)  # per run, raw: what the tables come from
+    recorded_from: str = ""  # the results file the whole study was read from (none of its runs here)
 
     @property
     def counts(self) -> dict[str, int]:
@@ -82,6 +95,21 @@ class Study:
                 "tables": [{"title": t.title, "columns": t.columns, "rows": t.rows, "note": t.note}
                            for t in self.tables],
                 "notes": self.notes}
+
+
+def study_from_results(data: dict[str, Any], path: Path | str) -> Study:
+    """A study as its results file holds it (checks, tables, notes, per-run rows), for a report
+    made where none of its runs is: shown as recorded, with no figures."""
+    st = Study(name=str(data.get("study", Path(path).stem)), kind=str(data.get("kind", "?")),
+               source=str(data.get("source", "")), engines=list(data.get("engines") or []), runs=[],
+               scene_yaml="", rows=list(data.get("runs") or []), recorded_from=str(path))
+    st.checks = [Check.from_json(c) for c in data.get("checks") or [] if isinstance(c, dict)]
+    st.tables = [Table(str(t.get("title", "")), list(t.get("columns") or []), list(t.get("rows") or []),
+                       str(t.get("note", ""))) for t in data.get("tables") or [] if isinstance(t, dict)]
+    st.notes = list(data.get("notes") or []) + [
+        f"as recorded in {path} (written {data.get('written', '?')}): none of this study's runs is on this "
+        "machine, so its checks and tables are shown as that file holds them, without figures"]
+    return st
 
 
 @dataclass
@@ -126,7 +154,7 @@ def study_shell(name: str, kind: str, source: str, recs: list[RunRecord]) -> Stu
     for r in recs:
         m = r.manifest
         runs.append({
-            "run": r.label, "run_dir": str(r.run_dir),
+            "run": r.label, "run_dir": str(r.run_dir) + (f" (not here: as {r.recorded} recorded it)" if r.recorded else ""),
             "overrides": ", ".join(f"{k} = {v}" for k, v in r.overrides.items()) or "(base)",
             "engine": f"{m.get('engine', '?')} (np {m.get('np', '?')})",
             "wall_time": fmt_num(m.get("wall_time_s"), ".1f") + " s",

@@ -110,6 +110,8 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
         st.tables.append(_sensitivity(pts))
         st.figures.append(_fig(pts, ref))
         for r, _, _ in pts:
+            if r.recorded:  # no run directory here to draw from (the study's note says so)
+                continue
             try:
                 st.pictures.append(Figure(_setup(r), f"{r.label}: {r.results['angle_deg']:.2f} deg",
                                           png(picture(r.run_dir), dpi=100)))

@@ -11,7 +11,7 @@ against Froude number, the collapse across gravity and the angle series (:mod:`.
 
 from __future__ import annotations
 
-import re
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -22,8 +22,8 @@ from granflow.core.paths import templates_dir
 
 from . import drum_study, hopper_study, pile_study
 from .calibration_study import calibration_study
-from .collect import Inputs
-from .model import Report
+from .collect import Inputs, results_name  # noqa: F401  (results_name: a report's file names)
+from .model import Report, study_from_results
 
 REPORT_HTML = "report.html"
 REPORT_MD = "report.md"
@@ -48,7 +48,14 @@ def build_report(inputs: Inputs, title: str = "granflow validation report") -> R
             st = STUDIES[kind].build(name if len(present) == 1 else f"{name} ({kind})", src, own, everything)
             for bad in inputs.skipped.get(name, []):
                 st.notes.append(f"left out (not a complete run): {bad}")
+            if name in inputs.recorded:
+                n = sum(bool(r.recorded) for r in own)
+                st.notes.append(f"{n} of {len(own)} runs as {inputs.recorded[name]} recorded them: their run "
+                                "directories are not on this machine (the same scenes, so the same runs; no picture "
+                                "of a single run for them)")
             studies.append(st)
+    for name, path in inputs.as_recorded.items():
+        studies.append(study_from_results(json.loads(Path(path).read_text()), path))
     for here, rec in inputs.calibrations:
         studies.append(calibration_study(here, rec))
     refs = [row for module in STUDIES.values() for row in module.references()]
@@ -87,19 +94,16 @@ def checks_json(report: Report) -> list[dict[str, Any]]:
     return [c.to_json(s.name) for s in report.studies for c in s.checks]
 
 
-def results_name(study: str) -> str:
-    """A study's results file name: its name with anything but letters, digits, '-' and '_' as '_'."""
-    return re.sub(r"[^A-Za-z0-9_-]+", "_", study).strip("_") + ".json"
-
-
 def write_results(report: Report, results_dir: Path | str) -> list[Path]:
     """Write one results file per study of the report into ``results_dir`` (atomically), the
     per-run rows, checks and tables the report was made from; a study that is not in this
-    report keeps its file. Returns the paths written."""
+    report, or shown only as its file recorded it, keeps its file. Returns the paths written."""
     out = Path(results_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for st in report.studies:
+        if st.recorded_from:  # read whole from its file: nothing new to write
+            continue
         path = out / results_name(st.name)
         atomic_write_json(path, {"written": report.generated, "granflow_version": report.granflow_version,
                                  "command": "make report (granflow report ... --results DIR)", **st.to_json()})
