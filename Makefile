@@ -109,10 +109,13 @@ tumbler: setup ## the earlier, coarsened drum study: angle against Fr 1e-4..0.1 
 drum: setup ## the reference drum (issue 18): the series against Fr and g, and the end-wall study (~45 core-hours on one core each; see the sweep files)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/drum_plates.yaml --out $(RUNS) --jobs 2
 
-pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle, then the reference code's rolling torque on LAMMPS (~1.2 + ~1.5 core-hours)
+pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts (~1.2 + 1.5 + 0.6 + 1.5 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/pile_lift.yaml --out $(RUNS) --jobs 2
 
 calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~12 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
@@ -125,7 +128,8 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	$(GRANFLOW) report $(VALIDATION)/hopper_beverloo.yaml $(VALIDATION)/hopper_beverloo_no_rolling.yaml \
 	  $(VALIDATION)/hopper_conical.yaml \
 	  $(VALIDATION)/tumbler_froude.yaml $(VALIDATION)/drum_reference.yaml $(VALIDATION)/drum_endwalls.yaml \
-	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml \
-	  $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
-	  $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*) \
+	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/drum_plates.yaml \
+	  $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml $(VALIDATION)/pile_grains.yaml \
+	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
+	  $(or $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*),$(wildcard validation/results/drum-prediction-calibrated-pile-mu-*.json)) \
 	  --runs $(RUNS) --allow-incomplete -o validation/report --results validation/results

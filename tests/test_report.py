@@ -277,6 +277,25 @@ def test_a_point_whose_run_is_not_here_is_taken_as_its_results_file_recorded_it(
         collect.collect([sweep_dir], results_dir=results, allow_incomplete=True)
 
 
+def test_a_results_file_is_an_input_of_its_own(tiny_runs, tmp_path):
+    # the blind prediction's sweep is made by calibrate: on a fresh clone only its results file is there
+    first = study_report.build_report(collect.collect([tiny_runs["tumbler"].run_dir]))
+    results = tmp_path / "results"
+    [path] = study_report.write_results(first, results)
+    inputs = collect.collect([path], runs_root=tiny_runs["tumbler"].run_dir.parent)  # its run is here
+    [rec] = next(iter(inputs.studies.values()))
+    assert not rec.recorded and rec.run_dir == tiny_runs["tumbler"].run_dir and not inputs.recorded
+    inputs = collect.collect([path], runs_root=tmp_path / "elsewhere")  # it is not
+    [rec] = next(iter(inputs.studies.values()))
+    assert rec.recorded == str(path) and rec.results == json.loads((tiny_runs["tumbler"].run_dir / "results.json").read_text())
+    again = study_report.build_report(inputs)
+    assert [c.to_json(s.name) for s in again.studies for c in s.checks] == json.loads(path.read_text())["checks"]
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"runs": []}')
+    with pytest.raises(collect.ReportError, match="not a study's results file"):
+        collect.collect([bad])
+
+
 def test_a_study_none_of_whose_runs_is_here_is_shown_as_its_file_holds_it(tiny_runs, tmp_path):
     study = Path(__file__).resolve().parent.parent / "inputs" / "validation" / "hopper_beverloo.yaml"
     results = tmp_path / "results"

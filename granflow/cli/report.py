@@ -11,7 +11,9 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
         "report", help="validation report (HTML + Markdown) from sweep or run directories",
         description="Compare complete runs with the reference data in validation/ and write OUT/report.html "
                     "(self-contained, figures embedded) and OUT/report.md. Each input is a sweep directory "
-                    "(runs/sweeps/<name>-<hash>), a sweep file (located under --runs) or a run directory.")
+                    "(runs/sweeps/<name>-<hash>), a sweep file (located under --runs), a run directory, a calibration "
+                    "file, or a study's results file (validation/results/<study>.json: its runs from their "
+                    "directories where they are here, else as the file recorded them).")
     p.add_argument("inputs", nargs="+", metavar="SWEEP_DIR_OR_RUN_DIR", type=Path)
     p.add_argument("-o", "--output", required=True, type=Path, metavar="OUT", help="folder to write the report into")
     p.add_argument("--runs", type=Path, default=Path("runs"),

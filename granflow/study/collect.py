@@ -202,13 +202,41 @@ def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict
         raise RunDirError(f"{path}: no point of this sweep is a complete run")
 
 
+def _add_results_file(found: _Found, path: Path, runs_root: Path) -> None:
+    """A study's results file given as an input: each run it recorded from its directory under
+    ``runs_root`` where that is a complete run there, else as the file recorded it; a file with
+    no per-run rows is shown as it holds the study."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ReportError(f"{path}: not a readable results file ({e})") from None
+    if not (isinstance(data, dict) and isinstance(data.get("study"), str)):
+        raise ReportError(f"{path}: not a study's results file (make report writes them: no 'study' in it)")
+    name = data["study"]
+    rows = {str(r.get("run")): r for r in data.get("runs") or []
+            if isinstance(r, dict) and isinstance(r.get("results"), dict) and isinstance(r.get("scene"), dict)}
+    if not rows:
+        found.as_recorded[name] = path
+        return
+    found.sources[name] = str(data.get("source") or path)
+    for run, row in rows.items():
+        rd, overrides = runs_root / run, dict(row.get("overrides") or {})
+        try:
+            rec = read_run(rd, name, overrides)
+        except RunDirError:
+            rec = record_from_row(row, rd, name, overrides, path)
+            found.recorded[name] = str(path)
+        found.add(name, rec)
+
+
 def collect(paths: Sequence[Path | str], *, runs_root: Path | str = "runs",
             allow_incomplete: bool = False, results_dir: Path | str | None = None) -> Inputs:
     """Find the runs behind each input path.
 
     A sweep with incomplete points raises RunDirError listing them, unless
     ``allow_incomplete``: then they are left out and named in the report (as is
-    a sweep file whose sweep was never run). With ``results_dir`` (``make report``:
+    a sweep file whose sweep was never run). A study's results file (``<study>.json``) is an
+    input too: its runs, from their directories where they are here. With ``results_dir`` (``make report``:
     validation/results), a point whose run directory is not here is taken as its study's
     results file there recorded the same scene (same run folder name), marked ``recorded``.
     """
@@ -232,6 +260,8 @@ def collect(paths: Sequence[Path | str], *, runs_root: Path | str = "runs",
         if path.is_file() and path.suffix in (".yaml", ".yml"):
             name, runs, sweep_dir = _sweep_file_runs(path, runs_root)
             _add_sweep(found, path, name, runs, sweep_dir, runs_root, allow_incomplete, results)
+        elif path.is_file() and path.suffix == ".json":
+            _add_results_file(found, path, runs_root)
         elif not path.exists():
             raise ReportError(f"{path}: no such sweep or run directory")
         elif (path / "points.json").is_file():
