@@ -373,6 +373,30 @@ def pile_rolling_table(results: Path = RESULTS) -> str:
             + _study_table(results, "pile-rolling", "How the angle moves"))
 
 
+@block("pile-grains-table", source("pile-grains"))
+def pile_grains_table(results: Path = RESULTS) -> str:
+    """The heap against the grains' size spread (sd 0.1 and 0.067 mm), as the report shows it."""
+    return _study_table(results, "pile-grains", "Static angle")
+
+
+@block("pile-lift-table", source("pile-lift"))
+def pile_lift_table(results: Path = RESULTS) -> str:
+    """The heap at slower lifts of the cylinder (5 and 2.5 mm/s), as the report shows it."""
+    return _study_table(results, "pile-lift", "Static angle")
+
+
+@block("drum-plates-table", source("drum-plates"))
+def drum_plates_table(results: Path = RESULTS) -> str:
+    """The 5 d reference drum with its plates at Chrono's combined friction, as the report shows it."""
+    return _study_table(results, "drum-plates", "Dynamic angle")
+
+
+@block("drum-prediction-table", source("drum-prediction-calibrated-pile-mu-s"))
+def drum_prediction_table(results: Path = RESULTS) -> str:
+    """The blind drum prediction at the sliding friction calibrated on the pile, as the report shows it."""
+    return _study_table(results, "drum-prediction-calibrated-pile-mu-s", "Dynamic angle")
+
+
 @block("headline-pile", source("pile-reference"))
 def headline_pile(results: Path = RESULTS) -> str:
     """README: the pile's angle against the measured one, and how many fills and set-ups have run."""
