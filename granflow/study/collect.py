@@ -137,13 +137,13 @@ def _sweep_runs(sweep_dir: Path) -> tuple[str, list[tuple[Path, dict[str, Any], 
     return str(index.get("sweep", sweep_dir.name)), runs
 
 
-def _sweep_file_runs(path: Path, runs_root: Path) -> tuple[str, list[tuple[Path, dict[str, Any], str]], Path | None]:
-    """(sweep name, [(run dir, overrides, point tag)], its sweep directory or None where it
-    does not exist) of a sweep file: the points as they would run under ``runs_root``."""
+def _sweep_file_runs(path: Path, runs_root: Path) -> tuple[str, list[tuple[Path, dict[str, Any], str]], Path, bool]:
+    """(sweep name, [(run dir, overrides, point tag)], its sweep directory, whether that
+    exists) of a sweep file: the points as they would run under ``runs_root``."""
     sweep = build_sweep(load_sweep(path), runs_root)
     if (sweep.dir / "points.json").exists():
-        return (*_sweep_runs(sweep.dir), sweep.dir)
-    return sweep.spec.name, [(p.run_dir, p.overrides, f"{p.index:04d}") for p in sweep.points], None
+        return (*_sweep_runs(sweep.dir), sweep.dir, True)
+    return sweep.spec.name, [(p.run_dir, p.overrides, f"{p.index:04d}") for p in sweep.points], sweep.dir, False
 
 
 @dataclass
@@ -165,7 +165,7 @@ class _Found:
 
 
 def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict[str, Any], str]],
-               sweep_dir: Path | None, runs_root: Path, allow_incomplete: bool, results_dir: Path | None) -> None:
+               sweep_dir: Path, ran: bool, runs_root: Path, allow_incomplete: bool, results_dir: Path | None) -> None:
     """A sweep's points into ``found``: each from its run directory, or, where that is not a
     complete run, as the study's results file in ``results_dir`` recorded the same scene."""
     file, rows = recorded_rows(results_dir, name) if results_dir is not None else (None, {})
@@ -174,14 +174,14 @@ def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict
         # nothing of it here but a results file with no runs of other scenes: the study as that file has it
         found.as_recorded[name] = file
         return
-    if sweep_dir is None and not any(rd.name in rows for rd, _, _ in runs):
+    if not ran and not any(rd.name in rows for rd, _, _ in runs):
         msg = (f"{path}: its sweep directory does not exist under {runs_root}; "
                f"run 'granflow sweep {path} --out {runs_root}' first")
         if not allow_incomplete:
             raise ReportError(msg)
         found.skipped.setdefault(path.stem, []).append(msg)
         return
-    found.sources[name] = str(sweep_dir or path)
+    found.sources[name] = str(sweep_dir)
     bad = []
     for rd, overrides, tag in runs:
         try:
@@ -258,15 +258,15 @@ def collect(paths: Sequence[Path | str], *, runs_root: Path | str = "runs",
                 found.calibrations.append((cal[0], cal[1]))
             continue
         if path.is_file() and path.suffix in (".yaml", ".yml"):
-            name, runs, sweep_dir = _sweep_file_runs(path, runs_root)
-            _add_sweep(found, path, name, runs, sweep_dir, runs_root, allow_incomplete, results)
+            name, runs, sweep_dir, ran = _sweep_file_runs(path, runs_root)
+            _add_sweep(found, path, name, runs, sweep_dir, ran, runs_root, allow_incomplete, results)
         elif path.is_file() and path.suffix == ".json":
             _add_results_file(found, path, runs_root)
         elif not path.exists():
             raise ReportError(f"{path}: no such sweep or run directory")
         elif (path / "points.json").is_file():
             name, runs = _sweep_runs(path)
-            _add_sweep(found, path, name, runs, path, runs_root, allow_incomplete, results)
+            _add_sweep(found, path, name, runs, path, True, runs_root, allow_incomplete, results)
         elif path.is_dir() and ((path / rundir.MANIFEST).exists() or (path / rundir.SCENE_JSON).exists()
                                 or (path / rundir.FAILED).exists()):
             rec = read_run(path, "")

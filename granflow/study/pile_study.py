@@ -54,7 +54,9 @@ def _setup(r: RunRecord) -> str:
                + (f"{float(height) * 1e3:.3g} mm" if height else "the default height"))
     engine, rolling = r.scene.get("engine") or "liggghts", _dig(r.scene, "material.rolling_model")
     model = "" if engine == "liggghts" and rolling in (None, "cdt") else f", {engine} {rolling or 'default'} rolling"
-    return f"{base} base, {how}{model}"
+    law = _dig(r.scene, "particles.normal") or {}
+    grains = f", grains sd {float(law['sd']) * 1e3:.2g} mm" if law.get("sd") else ""
+    return f"{base} base, {how}{model}{grains}"
 
 
 def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference) -> Study:
