@@ -51,6 +51,16 @@ def test_finished_run_commands_are_kept_with_their_phase(tmp_path: Path) -> None
     assert [tuple(lp) for lp in loops] == [(0.5, 1, 100, 50, "fill"), (2.25, 2, 400, 48, "discharge")]
 
 
+def test_a_run_command_stopped_early_counts_the_steps_it_ran(tmp_path: Path) -> None:
+    # granflow's stop ends a run command early; the engine still prints the planned count
+    p = tmp_path / "log.liggghts"
+    p.write_text("GRANFLOW PHASE rotate\nStep Atoms\n   16281 34150\n   17000 34150\n"
+                 "WARNING: Forced restart written (./src/output.cpp:427)\n   17304 34150\n"
+                 "Loop time of 13.2844 on 1 procs for 22580 steps with 34150 atoms\n"
+                 "Step Atoms\n   17304 34150\n   19304 34150\nLoop time of 50.0 on 1 procs for 2000 steps with 34150 atoms\n")
+    assert [(lp.seconds, lp.steps) for lp in LogFollower(p).poll().loops] == [(13.2844, 1023), (50.0, 2000)]
+
+
 def test_a_warning_repeated_with_other_numbers_is_kept_once_with_its_count(tmp_path: Path) -> None:
     """LIGGGHTS' timestep check warns at every thermo row, each time with another percentage:
     the run's warnings (and what the command line shows) keep the first with a count."""

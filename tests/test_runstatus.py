@@ -54,6 +54,17 @@ def test_a_resumed_attempt_counts_from_the_first_attempt_s_marks_and_its_own_spe
     assert st.step == 7000 and marks["measure_start"] == "1000" and loops == [(2.0, 2000)]
     (tmp_path / "log.liggghts").write_text("GRANFLOW PHASE measure\nStep Atoms\n5000 10\n")
     assert _attempt_state(tmp_path, "log.liggghts")[2] == [(8.0, 4000)]  # none yet: the last attempt's
+    # a resume into the spin-up: an earlier attempt's fill (few contacts, fast) does not set its speed
+    (tmp_path / "log.part002.liggghts").write_text(
+        "GRANFLOW PHASE fill\nLoop time of 1.0 on 1 procs for 4000 steps with 10 atoms\n"
+        "GRANFLOW PHASE rotate\nLoop time of 10.0 on 1 procs for 2000 steps with 10 atoms\n"
+        "GRANFLOW PHASE fill\nLoop time of 1.0 on 1 procs for 4000 steps with 10 atoms\n")
+    (tmp_path / "log.liggghts").write_text("GRANFLOW PHASE rotate\nStep Atoms\n9000 10\n")
+    assert _attempt_state(tmp_path, "log.liggghts")[2] == [(10.0, 2000)]
+    (tmp_path / "log.liggghts").write_text("GRANFLOW PHASE measure\nStep Atoms\n9000 10\n")
+    assert _attempt_state(tmp_path, "log.liggghts")[2] == [(8.0, 4000)]  # the first attempt's measure
+    (tmp_path / "log.liggghts").write_text("GRANFLOW PHASE settle\nStep Atoms\n9000 10\n")
+    assert _attempt_state(tmp_path, "log.liggghts")[2] == [(1.0, 4000), (10.0, 2000), (1.0, 4000)]  # none settled
 
 
 def test_hopper_progress_is_in_seconds_of_discharge_at_most_the_scene_duration():

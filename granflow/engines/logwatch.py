@@ -16,7 +16,7 @@ class Loop(NamedTuple):
 
     seconds: float  # the loop's wall time [s]
     procs: int
-    steps: int
+    steps: int  # the steps it ran (the thermo rows' span where the engine stopped it early)
     atoms: int
     phase: str  # the granflow phase it ran in ("" before the first)
 
@@ -51,6 +51,7 @@ class LogFollower:
         self._partial = b""
         self._warning: str | None = None  # a multi-line warning being read
         self._seen: dict[str, tuple[int, str, int]] = {}  # warning's shape -> (index, first text, count)
+        self._run_start: int | None = None  # the step of the running command's first thermo row
 
     def poll(self) -> LogState:
         try:
@@ -112,6 +113,7 @@ class LogFollower:
         tok = line.split()
         if tok[0] == "Step":
             s.columns = _dedupe(tok)
+            self._run_start = None
             return
         if s.columns and len(tok) == len(s.columns) and _is_int(tok[0]):
             try:
@@ -120,11 +122,17 @@ class LogFollower:
                 return
             s.rows.append((s.phase, s.last_row))
             s.step = int(tok[0])
+            if self._run_start is None:
+                self._run_start = s.step
         elif line.startswith("Loop time"):
             s.columns = []
             if m := _LOOP.match(line):
-                s.loops.append(Loop(float(m.group(1)), int(m.group(2)), int(m.group(3)),
+                steps = int(m.group(3))
+                if self._run_start is not None and 0 < s.step - self._run_start < steps:
+                    steps = s.step - self._run_start  # stopped early: the engine prints the planned count
+                s.loops.append(Loop(float(m.group(1)), int(m.group(2)), steps,
                                     int(m.group(4)), s.phase.split()[0] if s.phase else ""))
+            self._run_start = None
 
     def _add_warning(self, text: str) -> None:
         """Keep a warning once: one that repeats with other numbers (LIGGGHTS' timestep checks

@@ -65,8 +65,9 @@ def holder(run_dir: Path) -> str | None:
 
 def _attempt_state(run_dir: Path, log_name: str) -> tuple[LogState, dict[str, str], list[tuple[float, int]]]:
     """The current attempt's log state (or its screen's, where that is further on: an engine
-    buffering its log), the phase marks of all attempts, and the current attempt's finished
-    ``run`` commands as (loop wall time [s], steps), from the newest attempt that has any."""
+    buffering its log), the phase marks of all attempts, and the finished ``run`` commands of
+    its current phase as (loop wall time [s], steps), from the newest attempt that has any (of
+    any phase where none has one of this phase)."""
     stem, ext = log_name.split(".", 1)
     parts = [LogFollower(p).poll() for p in sorted(run_dir.glob(f"{stem}.part*.{ext}"))]
     log = LogFollower(run_dir / log_name).poll()
@@ -78,8 +79,13 @@ def _attempt_state(run_dir: Path, log_name: str) -> tuple[LogState, dict[str, st
         for k, v in st.marks.items():
             marks.setdefault(k, v)
     loops: list[tuple[float, int]] = []
-    for st in [log, sc] + parts[::-1]:  # the newest attempt that finished a run command
-        loops = [(lp.seconds, lp.steps) for lp in st.loops]
+    # the newest attempt that finished a run command in this phase (a fill's few contacts run many
+    # times faster than a spin-up), else in any phase
+    for same_phase in (True, False):
+        for st in [log, sc] + parts[::-1]:
+            loops = [(lp.seconds, lp.steps) for lp in st.loops if lp.phase == cur.phase or not same_phase]
+            if loops:
+                break
         if loops:
             break
     return cur, marks, loops
