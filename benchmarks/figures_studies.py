@@ -359,12 +359,6 @@ def _study_table(results: Path, name: str, title: str) -> str:
     return "\n".join(lines)
 
 
-@block("pile-reference-table", source("pile-reference"))
-def pile_reference_table(results: Path = RESULTS) -> str:
-    """The pile study's table against the measured static angle, as the report shows it."""
-    return _study_table(results, "pile-reference", "Static angle")
-
-
 @block("pile-rolling-table", source("pile-rolling"))
 def pile_rolling_table(results: Path = RESULTS) -> str:
     """The main heap with the reference code's rolling torque (granflow's LAMMPS plugin), both
@@ -373,28 +367,25 @@ def pile_rolling_table(results: Path = RESULTS) -> str:
             + _study_table(results, "pile-rolling", "How the angle moves"))
 
 
-@block("pile-grains-table", source("pile-grains"))
-def pile_grains_table(results: Path = RESULTS) -> str:
-    """The heap against the grains' size spread (sd 0.1 and 0.067 mm), as the report shows it."""
-    return _study_table(results, "pile-grains", "Static angle")
+def _table_block(name: str, study_name: str, title: str, what: str) -> None:
+    """Register block ``name``: the table of study ``study_name`` whose title starts with
+    ``title``, as the report shows it."""
+    def generate(results: Path = RESULTS) -> str:
+        return _study_table(results, study_name, title)
+
+    generate.__doc__ = what
+    block(name, source(study_name))(generate)
 
 
-@block("pile-lift-table", source("pile-lift"))
-def pile_lift_table(results: Path = RESULTS) -> str:
-    """The heap at slower lifts of the cylinder (5 and 2.5 mm/s), as the report shows it."""
-    return _study_table(results, "pile-lift", "Static angle")
-
-
-@block("drum-plates-table", source("drum-plates"))
-def drum_plates_table(results: Path = RESULTS) -> str:
-    """The 5 d reference drum with its plates at Chrono's combined friction, as the report shows it."""
-    return _study_table(results, "drum-plates", "Dynamic angle")
-
-
-@block("drum-prediction-table", source("drum-prediction-calibrated-pile-mu-s"))
-def drum_prediction_table(results: Path = RESULTS) -> str:
-    """The blind drum prediction at the sliding friction calibrated on the pile, as the report shows it."""
-    return _study_table(results, "drum-prediction-calibrated-pile-mu-s", "Dynamic angle")
+for _args in (
+        ("pile-reference-table", "pile-reference", "Static angle", "The pile study's table against the measured static angle."),
+        ("pile-grains-table", "pile-grains", "Static angle", "The heap against the grains' size spread (sd 0.1 and 0.067 mm)."),
+        ("pile-lift-table", "pile-lift", "Static angle", "The heap at slower lifts of the cylinder (5 and 2.5 mm/s)."),
+        ("drum-plates-table", "drum-plates", "Dynamic angle",
+         "The 5 d reference drum with its plates at Chrono's combined friction (0.16)."),
+        ("drum-prediction-table", "drum-prediction-calibrated-pile-mu-s", "Dynamic angle",
+         "The blind drum prediction at the sliding friction calibrated on the pile.")):
+    _table_block(*_args)
 
 
 @block("headline-pile", source("pile-reference"))

@@ -220,17 +220,26 @@ def test_sweep_file_not_yet_run(tiny_runs, tmp_path):
     assert "Left out" in md.read_text() and "hopper_beverloo" in html.read_text()
 
 
-def test_sweep_directory_with_a_missing_point(tiny_runs, tmp_path):
+def _mini_sweep(tiny_runs, tmp_path: Path, run_dirs: dict[str, str]) -> tuple[Path, Path, dict]:
+    """A sweep directory "mini" under tmp_path/out holding a copy of the tiny hopper run; its
+    points' run_dir as given ("{done}": that copy's name), the first with an override."""
     out = tmp_path / "out"
     done = out / tiny_runs["hopper"].run_dir.name
     shutil.copytree(tiny_runs["hopper"].run_dir, done)
     sweep_dir = out / "sweeps" / "mini-0000"
     sweep_dir.mkdir(parents=True)
-    # run_dir as the sweep wrote it (relative to where it ran): found through the sweep's out root
     points = {"sweep": "mini", "points": {
-        "0000": {"scene_id": "x", "run_dir": f"elsewhere/{done.name}", "overrides": {"geometry.orifice_diameter": 0.008}},
-        "0001": {"scene_id": "y", "run_dir": "elsewhere/hopper-000000000000", "overrides": {}}}}
+        tag: {"scene_id": tag, "run_dir": rd.format(done=done.name, out=out),
+              "overrides": {"geometry.orifice_diameter": 0.008} if i == 0 else {}}
+        for i, (tag, rd) in enumerate(run_dirs.items())}}
     (sweep_dir / "points.json").write_text(json.dumps(points))
+    return sweep_dir, done, points
+
+
+def test_sweep_directory_with_a_missing_point(tiny_runs, tmp_path):
+    # run_dir as the sweep wrote it (relative to where it ran): found through the sweep's out root
+    sweep_dir, done, _ = _mini_sweep(tiny_runs, tmp_path, {"0000": "elsewhere/{done}",
+                                                           "0001": "elsewhere/hopper-000000000000"})
     with pytest.raises(RunDirError, match="1 of 2 points are not complete runs .point 0001"):
         collect.collect([sweep_dir])
     inputs = collect.collect([sweep_dir], allow_incomplete=True)
@@ -243,14 +252,8 @@ def test_sweep_directory_with_a_missing_point(tiny_runs, tmp_path):
 
 def test_a_point_whose_run_is_not_here_is_taken_as_its_results_file_recorded_it(tiny_runs, tmp_path):
     # a report made on another machine (or a fresh clone) keeps the finished runs it cannot see
-    out = tmp_path / "out"
-    done = out / tiny_runs["hopper"].run_dir.name
-    shutil.copytree(tiny_runs["hopper"].run_dir, done)
-    sweep_dir = out / "sweeps" / "mini-0000"
-    sweep_dir.mkdir(parents=True)
-    points = {"sweep": "mini", "points": {"0000": {"scene_id": "x", "run_dir": str(done),
-                                                   "overrides": {"geometry.orifice_diameter": 0.008}}}}
-    (sweep_dir / "points.json").write_text(json.dumps(points))
+    sweep_dir, done, points = _mini_sweep(tiny_runs, tmp_path, {"0000": "{out}/{done}"})
+    out = done.parent
     results = tmp_path / "results"
     first = study_report.build_report(collect.collect([sweep_dir], results_dir=results))  # no file yet
     study_report.write_results(first, results)
