@@ -12,7 +12,10 @@
 #            grains with the grains' own material (as the first author's later public drum,
 #            cecilysunday/chrono-isae sims/setdrum.cpp); flat end plates 20 mm apart with the
 #            particle-wall material, turning with the drum (the same set-up; the 2020 paper
-#            does not give its drum's thickness: tumbler_endwalls.yaml measures what it changes).
+#            does not give its drum's thickness: drum_endwalls.yaml measures what it changes).
+#            The plates carry the stated 0.45; Chrono gives a contact the smaller of its two
+#            materials' frictions, so the reference's plates may have acted at 0.16
+#            (drum_plates.yaml measures it; docs/engines.md).
 #   drum   : R = 30 mm (the reference's rpm column fits R = 30 mm), half full.
 # Timestep: 80 % of the Rayleigh time of the smallest class, the drum's `fast` profile
 # (benchmarks/results/tradeoff_stiff.md: 50 MPa at 80 % within 1 deg of a 500 MPa, 10 %
