@@ -111,7 +111,7 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, and t
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/drum_plates.yaml --out $(RUNS) --jobs 2
 
-pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts (~1.2 + 1.5 + 0.6 + 1.5 core-hours)
+pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts (~1.2 + 1.5 + 0.6 + 1.3 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2
