@@ -78,17 +78,15 @@ def _attempt_state(run_dir: Path, log_name: str) -> tuple[LogState, dict[str, st
     for st in parts + [cur]:  # first value: older LIGGGHTS decks re-marked a resumed measure
         for k, v in st.marks.items():
             marks.setdefault(k, v)
-    loops: list[tuple[float, int]] = []
-    # the newest attempt that finished a run command in this phase (a fill's few contacts run many
-    # times faster than a spin-up), else in any phase
-    for same_phase in (True, False):
+
+    def newest(keep) -> list[tuple[float, int]]:  # of the newest attempt that finished such a run command
         for st in [log, sc] + parts[::-1]:
-            loops = [(lp.seconds, lp.steps) for lp in st.loops if lp.phase == cur.phase or not same_phase]
-            if loops:
-                break
-        if loops:
-            break
-    return cur, marks, loops
+            if loops := [(lp.seconds, lp.steps) for lp in st.loops if keep(lp)]:
+                return loops
+        return []
+
+    # this phase's where there are any (a fill's few contacts run many times faster than a spin-up)
+    return cur, marks, newest(lambda lp: lp.phase == cur.phase) or newest(lambda lp: True)
 
 
 def _duration(seconds: float) -> str:

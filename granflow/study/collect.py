@@ -65,6 +65,12 @@ def results_name(study: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "_", study).strip("_") + ".json"
 
 
+def _rows_of(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """A results file's per-run rows that can stand for a run (results and scene), by run folder name."""
+    return {str(r.get("run")): r for r in data.get("runs") or []
+            if isinstance(r, dict) and isinstance(r.get("results"), dict) and isinstance(r.get("scene"), dict)}
+
+
 def recorded_rows(results_dir: Path, study: str) -> tuple[Path | None, dict[str, dict[str, Any]]]:
     """The runs a study's results file in ``results_dir`` recorded (``model.run_row``), by run
     folder name (``<kind>-<scene id>``: the scene's content hash), and that file; also from the
@@ -80,9 +86,7 @@ def recorded_rows(results_dir: Path, study: str) -> tuple[Path | None, dict[str,
         if not isinstance(data, dict):
             continue
         found = found or path
-        for row in data.get("runs") or []:
-            if isinstance(row, dict) and isinstance(row.get("results"), dict) and isinstance(row.get("scene"), dict):
-                rows.setdefault(str(row.get("run")), row)
+        rows = {**_rows_of(data), **rows}  # the study's own file first
     return found, rows
 
 
@@ -169,9 +173,8 @@ def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict
     """A sweep's points into ``found``: each from its run directory, or, where that is not a
     complete run, as the study's results file in ``results_dir`` recorded the same scene."""
     file, rows = recorded_rows(results_dir, name) if results_dir is not None else (None, {})
-    here = [rd for rd, _, _ in runs if rd.name in rows or (rd / rundir.MANIFEST).exists()]
-    if not here and file is not None and not rows:
-        # nothing of it here but a results file with no runs of other scenes: the study as that file has it
+    if file is not None and not rows and not any((rd / rundir.MANIFEST).exists() for rd, _, _ in runs):
+        # nothing of it here but a results file with no per-run rows: the study as that file has it
         found.as_recorded[name] = file
         return
     if not ran and not any(rd.name in rows for rd, _, _ in runs):
@@ -187,7 +190,7 @@ def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict
         try:
             rec = read_run(rd, name, overrides)
         except RunDirError as e:
-            if rd.name not in rows or file is None:
+            if rd.name not in rows:  # (rows come from ``file``)
                 bad.append(f"point {tag}: {e}")
                 continue
             rec = record_from_row(rows[rd.name], rd, name, overrides, file)
@@ -213,8 +216,7 @@ def _add_results_file(found: _Found, path: Path, runs_root: Path) -> None:
     if not (isinstance(data, dict) and isinstance(data.get("study"), str)):
         raise ReportError(f"{path}: not a study's results file (make report writes them: no 'study' in it)")
     name = data["study"]
-    rows = {str(r.get("run")): r for r in data.get("runs") or []
-            if isinstance(r, dict) and isinstance(r.get("results"), dict) and isinstance(r.get("scene"), dict)}
+    rows = _rows_of(data)
     if not rows:
         found.as_recorded[name] = path
         return
