@@ -1,0 +1,21 @@
+# The reference code's rolling torque in the flowing drum (issue 18).
+# Chrono's SMC torque mu_r F_n (s_i x u) takes u along v_rot = w_j x s_j - w_i x s_i, the
+# contact points' velocity from the two grains' spins (docs/engines.md). For two grains
+# turning the same way, as neighbours do in a sheared flowing layer and as every grain does
+# in the bed that turns with the drum, v_rot = -(w_i + w_j) x s_i is not zero: the torque
+# brakes each grain's own spin, where CDT's relative rotation w_i - w_j gives nothing. On the
+# static heap the two kinematics differed by 1.3 +/- 1.0 deg (pile_rolling.yaml); a flowing
+# bed is where they part. The drum of drum_plates.yaml (plates 5 d apart at Chrono's combined
+# 0.16, Fr 1e-2; LIGGGHTS' CDT read 35.29 +/- 0.25 deg) on LAMMPS with granflow's plugin:
+# the reference's kinematics, and the relative rotation as the control, everything else
+# the same, so the difference between the two is the kinematics alone.
+# Cost: ~1 core-hour a point (7 434 beads, 420 000 steps; LAMMPS).
+#   granflow sweep inputs/validation/drum_rolling.yaml --out runs
+name: drum-rolling
+description: the thinnest reference drum with the reference code's rolling torque, its kinematics and CDT's, on LAMMPS
+base: drum_base.yaml
+points:
+  - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono}
+  - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono-relative}
+slurm:
+  time: "06:00:00"
