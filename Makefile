@@ -110,6 +110,7 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, and t
 	$(GRANFLOW) sweep $(VALIDATION)/drum_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/drum_plates.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/drum_rolling.yaml --out $(RUNS) --jobs 2
 
 pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts (~1.2 + 1.5 + 0.6 + 1.3 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
@@ -128,7 +129,7 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	$(GRANFLOW) report $(VALIDATION)/hopper_beverloo.yaml $(VALIDATION)/hopper_beverloo_no_rolling.yaml \
 	  $(VALIDATION)/hopper_conical.yaml \
 	  $(VALIDATION)/tumbler_froude.yaml $(VALIDATION)/drum_reference.yaml $(VALIDATION)/drum_endwalls.yaml \
-	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/drum_plates.yaml \
+	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/drum_plates.yaml $(VALIDATION)/drum_rolling.yaml \
 	  $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml $(VALIDATION)/pile_grains.yaml \
 	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
 	  $(or $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*),$(wildcard validation/results/drum-prediction-calibrated-pile-mu-*.json)) \

@@ -356,3 +356,16 @@ def test_drum_points_group_across_versions_that_spell_other_kinds_defaults_diffe
     assert scene_key(base, GRAVITY_KEYS) == scene_key(other, GRAVITY_KEYS)
     other["run"]["rotate"]["spinup_turns"] = 1.0
     assert scene_key(base, GRAVITY_KEYS) != scene_key(other, GRAVITY_KEYS)
+
+
+def test_drum_setup_label_names_what_tells_two_drums_apart():
+    """The label carries the ends, length, lining, rolling model and a non-default engine, so
+    that two points differing only in the engine or the rolling kinematics read differently."""
+    from granflow.study.drum_points import setup_label
+
+    scene = {"engine": "liggghts", "particles": {"normal": {"mean": 0.001}},
+             "geometry": {"kind": "tumbler", "end_walls": "rough", "length": 0.005, "lining": "beads"},
+             "material": {"rolling_model": "cdt", "rolling_radius": "particle"}}
+    assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i"
+    scene["engine"], scene["material"]["rolling_model"] = "lammps", "chrono"
+    assert setup_label(scene) == "rough plates, L = 5 d, lined, chrono rolling, lammps, mu_r on R_i"

@@ -68,6 +68,8 @@ def setup_label(scene: dict[str, Any]) -> str:
         parts.append("lined")
     if mat.get("rolling_model") not in (None, "cdt"):
         parts.append(f"{mat['rolling_model']} rolling")
+    if scene.get("engine") not in (None, "liggghts"):
+        parts.append(str(scene["engine"]))
     if mat.get("rolling_radius") == "particle":
         parts.append("mu_r on R_i")
     return ", ".join(parts)
