@@ -29,8 +29,11 @@ def _plugin(tmp_path: Path) -> Path:
         pytest.skip(str(err))
 
 
-def _spins(tmp_path: Path, kinematics: str, w1: float, w2: float) -> tuple[float, float]:
-    """omega_z [rad/s] of the two grains after STEPS steps, starting from w1 and w2 about z."""
+def _spins(tmp_path: Path, kinematics: str, w1: float, w2: float, v2: float = 0.0,
+           body: bool = False) -> tuple[float, float]:
+    """omega_z [rad/s] of the two grains after STEPS steps, starting from w1 and w2 about z;
+    the second moving at v2 [m/s] along y (across the contact normal, x), and with ``body``
+    of atom type 2, a shape of the plugin's rigid body."""
     _plugin(tmp_path)
     deck = tmp_path / f"in.{kinematics}"
     deck.write_text(f"""units si
@@ -40,14 +43,16 @@ atom_modify map array
 boundary f f f
 comm_modify vel yes
 region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
-create_box 1 box
+create_box 2 box
 create_atoms 1 single 0 0 0 units box
-create_atoms 1 single {D - DELTA} 0 0 units box
-set type 1 diameter {D}
-set type 1 density {RHO}
+create_atoms 2 single {D - DELTA} 0 0 units box
+set group all diameter {D}
+set group all density {RHO}
 set atom 1 omega 0 0 {w1}
 set atom 2 omega 0 0 {w2}
-pair_style rolling/chrono {kinematics} {D / 2}
+velocity all set 0 0 0 units box
+set atom 2 vy {v2}
+pair_style rolling/chrono {kinematics} {D / 2}{' body 2' if body else ''}
 pair_coeff * * {MU_R} {E} {NU} {E_REST}
 neighbor 0.0005 bin
 fix integ all nve/sphere
@@ -98,6 +103,17 @@ def test_rolling_chrono_torque_on_two_grains(tmp_path: Path, kinematics: str, w1
     assert got == pytest.approx((w1 + k1 * dw, w2 + k2 * dw), rel=1e-3, abs=1e-6 * dw)
 
 
+@pytest.mark.parametrize("body, k1", [(True, +1), (False, 0)])
+def test_a_body_shape_brings_its_own_speed_into_the_rolling_velocity(tmp_path: Path, body: bool,
+                                                                     k1: int) -> None:
+    """A grain at rest against a non-spinning shape that slides past it at v: as a shape of a
+    rigid body (a drum's lining ring in Chrono), the shape's speed is the rolling velocity and
+    the grain is turned (n x y = +z); as a grain of its own, nothing turns."""
+    dw = _change()
+    w1, _ = _spins(tmp_path, "spin", 0.0, 0.0, v2=0.01, body=body)
+    assert w1 == pytest.approx(k1 * dw, rel=1e-3, abs=1e-6 * dw)
+
+
 def test_chrono_rolling_needs_lammps_and_the_particle_radius(tmp_path: Path) -> None:
     from granflow.scene.loading import scene_from_dict
 
@@ -133,3 +149,37 @@ def test_a_chrono_scene_renders_the_plugin_into_its_run_directory(tmp_path: Path
     granular = next(ln for ln in deck.splitlines() if ln.startswith("pair_coeff      * * granular"))
     assert "rolling" not in granular  # the grains' rolling is the plugin's alone
     assert "rolling sds" in next(ln for ln in deck.splitlines() if "wall_tray" in ln and "wall/gran" in ln)
+
+
+def test_chrono_ring_needs_a_lined_drum(tmp_path: Path) -> None:
+    import yaml
+
+    from granflow.scene.loading import scene_from_dict
+
+    data = yaml.safe_load((Path(__file__).parent / "scenes" / "tiny_pile.yaml").read_text())
+    data["engine"] = "lammps"
+    data["material"].update(rolling_model="chrono-ring", rolling_radius="particle")
+    with pytest.raises(SceneError, match="needs geometry.kind: tumbler with lining: beads"):
+        scene_from_dict(data, tmp_path)
+
+
+@pytest.mark.lammps
+def test_a_drum_whose_lining_is_one_body_runs_on_lammps(tmp_path: Path) -> None:
+    """chrono-ring on a tiny lined drum: the deck names the lining's atom type as the plugin's
+    body, LAMMPS runs it to the end, and the bed still rides on the ring."""
+    import yaml
+
+    from granflow.run import rundir
+    from granflow.run.pipeline import run_scene
+    from granflow.scene.loading import scene_from_dict
+
+    _plugin(tmp_path / "probe")  # skips without LAMMPS or a compiler
+    data = yaml.safe_load((Path(__file__).parent / "scenes" / "tiny_tumbler.yaml").read_text())
+    data["engine"] = "lammps"
+    data["geometry"]["lining"] = "beads"
+    data["material"].update(rolling_friction=0.1, rolling_model="chrono-ring", rolling_radius="particle")
+    res = run_scene(scene_from_dict(data), tmp_path, progress=False)
+    deck = (res.run_dir / "in.lammps").read_text()
+    assert "rolling/chrono spin" in deck and "body ${lining_type}" in deck
+    assert 10 < res.results["angle_deg"] < 70 and res.results["wall_speed_ratio"] > 0.8
+    assert rundir.verify(res.run_dir) == []

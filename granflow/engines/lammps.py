@@ -27,7 +27,7 @@ from .logwatch import LogFollower, LogState
 
 __all__ = ["ENGINE", "Sample", "run_deck", "lammps_version", "find_lammps", "blowup_guard", "split_commands"]
 
-ROLLING_MODELS = ("sds", "chrono", "chrono-relative")
+ROLLING_MODELS = ("sds", "chrono", "chrono-relative", "chrono-ring")
 
 
 def _sample_from_log(state: LogState) -> Sample:
@@ -136,6 +136,10 @@ class Lammps(Engine):
         if mat.rolling_model in lammps_contact.PLUGIN_KINEMATICS and mat.rolling_radius != "particle":
             fail("material.rolling_radius", f"rolling_model '{mat.rolling_model}' puts the torque on each "
                  "particle's own radius, as the reference's code: set rolling_radius: particle")
+        if mat.rolling_model == "chrono-ring" and (scene.geometry.kind != "tumbler"
+                                                   or getattr(scene.geometry, "lining", None) != "beads"):
+            fail("material.rolling_model", "'chrono-ring' treats a drum's lining beads as one body: "
+                 "it needs geometry.kind: tumbler with lining: beads (else use 'chrono')")
         if mat.rolling_damping is not None:
             fail("material.rolling_damping", "only used with LIGGGHTS rolling_model 'epsd'")
 

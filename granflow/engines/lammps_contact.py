@@ -21,7 +21,9 @@ __all__ = ["context", "contact_springs", "restitution_damping_ratio", "tangentia
 INSERT_TRIES = 1000
 
 #: rolling_model -> the kinematics of granflow's LAMMPS plugin (pair_style rolling/chrono), its file
-PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative"}
+PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative", "chrono-ring": "spin"}
+#: rolling models whose plugin treats the drum's lining beads as the shapes of one rigid body
+PLUGIN_BODY_LINING = ("chrono-ring",)
 PLUGIN_FILE = "rollingchrono.so"  # loaded as ./rollingchrono.so: dlopen searches the library path for a bare name
 
 def plugin_kinematics(mat: Any) -> str | None:
@@ -133,6 +135,7 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
         # granflow's pair_style rolling/chrono over pair granular: mu_r on each particle's radius
         "rolling_plugin": None if kinematics is None else {
             "file": PLUGIN_FILE, "kinematics": kinematics, "rmax": fmt(parts.d_max / 2),
+            "body_lining": mat.rolling_model in PLUGIN_BODY_LINING,
             "coeff": f"{fmt(mat.rolling_friction)} {fmt(mat.youngs_modulus)} {fmt(mat.poisson_ratio)} "
                      f"{fmt(mat.restitution)}"},
         "wall_model": _model_string(e=e_w, mu=mu_w, springs=pw, rolling=mur_w > 0, twisting=mut_w > 0,

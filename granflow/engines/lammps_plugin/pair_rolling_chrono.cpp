@@ -1,7 +1,7 @@
 /* pair_style rolling/chrono: the rolling-friction torque of the drum reference's code, as a
    LAMMPS plugin, to be laid over pair granular (which then has no rolling model):
 
-     pair_style hybrid/overlay granular rolling/chrono KINEMATICS RMAX [MINVEL]
+     pair_style hybrid/overlay granular rolling/chrono KINEMATICS RMAX [MINVEL] [body TYPE]
      pair_coeff * * granular ...
      pair_coeff * * rolling/chrono MU_R E NU E_REST
 
@@ -17,6 +17,12 @@
                      velocity), zero torque below MINVEL [m/s] (default 1e-4);
            relative  v_rot = -R_i (w_i - w_j) x n (LIGGGHTS' CDT and LAMMPS' SDS take the
                      relative rotation), with the same force and threshold,
+   body TYPE (spin kinematics): atoms of TYPE are the sphere shapes of one rigid body whose
+           centre of mass is at rest, as Chrono builds a drum's lining ring (one body of many
+           spheres turning about the drum's axis; cecilysunday/chrono-isae, sims/rundrum.cpp).
+           Chrono's s_j then runs from that centre, and w_j x s_j is the body's velocity at
+           the contact point: v_j + w_j x s_j for the shape's own centre x_j and arm s_j. A
+           grain moving with the body thus sees the body's speed as rolling velocity,
    so that the two differ in the kinematics alone. Not reproduced: the reference switches
    rolling friction off during a contact's first collision time (that needs the contact's
    age). RMAX [m] is the largest grain radius (the neighbour cutoff is 2 RMAX). No energy or
@@ -73,14 +79,27 @@ void PairRollingChrono::allocate()
 
 void PairRollingChrono::settings(int narg, char **arg)
 {
-  if (narg < 2 || narg > 3)
-    error->all(FLERR, "Illegal pair_style rolling/chrono command: expected KINEMATICS RMAX [MINVEL]");
+  if (narg < 2 || narg > 5)
+    error->all(FLERR, "Illegal pair_style rolling/chrono command: expected KINEMATICS RMAX [MINVEL] [body TYPE]");
   if (strcmp(arg[0], "spin") == 0) kinematics = SPIN;
   else if (strcmp(arg[0], "relative") == 0) kinematics = RELATIVE;
   else error->all(FLERR, "pair_style rolling/chrono: kinematics must be spin or relative, not {}", arg[0]);
   rmax = utils::numeric(FLERR, arg[1], false, lmp);
   if (rmax <= 0.0) error->all(FLERR, "pair_style rolling/chrono: RMAX must be positive");
-  if (narg == 3) minvel = utils::numeric(FLERR, arg[2], false, lmp);
+  bodytype = 0;
+  for (int k = 2; k < narg; k++) {
+    if (strcmp(arg[k], "body") == 0) {
+      if (k + 1 >= narg) error->all(FLERR, "pair_style rolling/chrono: body needs an atom type");
+      bodytype = utils::inumeric(FLERR, arg[++k], false, lmp);
+      if (bodytype < 1) error->all(FLERR, "pair_style rolling/chrono: body type must be >= 1");
+    } else if (k == 2) {
+      minvel = utils::numeric(FLERR, arg[k], false, lmp);
+    } else {
+      error->all(FLERR, "pair_style rolling/chrono: unknown argument {}", arg[k]);
+    }
+  }
+  if (bodytype > 0 && kinematics != SPIN)
+    error->all(FLERR, "pair_style rolling/chrono: body applies to the spin kinematics only");
 }
 
 void PairRollingChrono::coeff(int narg, char **arg)
@@ -165,6 +184,10 @@ void PairRollingChrono::compute(int eflag, int vflag)
         vr[0] = -(w[1] * n[2] - w[2] * n[1]);
         vr[1] = -(w[2] * n[0] - w[0] * n[2]);
         vr[2] = -(w[0] * n[1] - w[1] * n[0]);
+        if (bodytype > 0) {  // a body's shape: its velocity at the contact, from the body's centre
+          const double sj_body = (tj == bodytype) ? 1.0 : 0.0, si_body = (ti == bodytype) ? 1.0 : 0.0;
+          for (int k = 0; k < 3; k++) vr[k] += sj_body * v[j][k] - si_body * v[i][k];
+        }
       } else {  // -R_i (w_i - w_j) x n
         const double w[3] = {si * (omega[i][0] - omega[j][0]), si * (omega[i][1] - omega[j][1]),
                              si * (omega[i][2] - omega[j][2])};

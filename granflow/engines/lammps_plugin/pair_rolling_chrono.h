@@ -22,6 +22,7 @@ class PairRollingChrono : public Pair {
   int kinematics = SPIN;
   double rmax = 0.0;
   double minvel = 1.0e-4;  // [m/s]
+  int bodytype = 0;        // atoms of this type are shapes of one rigid body (0: none)
   double **mu_r = nullptr, **e_eff = nullptr, **beta = nullptr;
   void allocate();
 };
