@@ -114,6 +114,47 @@ def test_a_body_shape_brings_its_own_speed_into_the_rolling_velocity(tmp_path: P
     assert w1 == pytest.approx(k1 * dw, rel=1e-3, abs=1e-6 * dw)
 
 
+@pytest.mark.parametrize("period, k", [(1.0, -1), (0.0, 0)])
+def test_a_turning_plate_turns_a_grain_at_rest_against_it(tmp_path: Path, period: float, k: int) -> None:
+    """fix rolling/chrono/plates: a grain at rest, x0 off the axis, touching the plate y = YHI
+    that turns about +y. The plate body's velocity at the contact (omega y x c, along -z) is
+    the rolling velocity, and the torque mu_r F_n (s x u), s = (R - delta/2) y, turns the grain
+    about -x by mu_r F_n s t / I (Hertz against a plate: R* = R). A plate at rest: nothing."""
+    _plugin(tmp_path)
+    x0, r = 0.005, D / 2
+    yhi = r - DELTA  # the grain at the origin overlaps the plate by DELTA
+    deck = tmp_path / "in.plates"
+    deck.write_text(f"""units si
+plugin load ./rollingchrono.so
+atom_style sphere
+atom_modify map array
+boundary f f f
+comm_modify vel yes
+region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
+create_box 1 box
+create_atoms 1 single {x0} 0 0 units box
+set type 1 diameter {D}
+set type 1 density {RHO}
+velocity all set 0 0 0 units box
+pair_style zero {D}
+pair_coeff * *
+fix integ all nve/sphere
+fix plates all rolling/chrono/plates {MU_R} {E} {NU} {E_REST} -0.009 {yhi} {period}
+fix hold all setforce 0 0 0
+timestep {DT}
+run {STEPS}
+""")
+    seen: list[list[float]] = []
+    run_deck(deck, tmp_path, progress=False, watch=lambda s: seen.append(
+        [float(c) for c in s.lmp.numpy.extract_atom("omega")[0]]), watch_every=STEPS)
+    e_star = E / (2 * (1 - NU**2))
+    fn = 4 / 3 * e_star * math.sqrt(r * DELTA) * DELTA
+    m = RHO * math.pi * D**3 / 6
+    dw = MU_R * fn * (r - DELTA / 2) / (0.4 * m * r * r) * DT * STEPS
+    assert 0.5 < dw < 5.0
+    assert seen[-1] == pytest.approx([k * dw, 0.0, 0.0], rel=1e-3, abs=1e-6 * dw)
+
+
 def test_chrono_rolling_needs_lammps_and_the_particle_radius(tmp_path: Path) -> None:
     from granflow.scene.loading import scene_from_dict
 
@@ -158,15 +199,16 @@ def test_chrono_ring_needs_a_lined_drum(tmp_path: Path) -> None:
 
     data = yaml.safe_load((Path(__file__).parent / "scenes" / "tiny_pile.yaml").read_text())
     data["engine"] = "lammps"
-    data["material"].update(rolling_model="chrono-ring", rolling_radius="particle")
+    data["material"].update(rolling_model="chrono-walls", rolling_radius="particle")
     with pytest.raises(SceneError, match="needs geometry.kind: tumbler with lining: beads"):
         scene_from_dict(data, tmp_path)
 
 
 @pytest.mark.lammps
-def test_a_drum_whose_lining_is_one_body_runs_on_lammps(tmp_path: Path) -> None:
-    """chrono-ring on a tiny lined drum: the deck names the lining's atom type as the plugin's
-    body, LAMMPS runs it to the end, and the bed still rides on the ring."""
+def test_a_drum_whose_walls_are_turning_bodies_runs_on_lammps(tmp_path: Path) -> None:
+    """chrono-walls on a tiny lined drum: the deck names the lining's atom type as the plugin's
+    body and hands the plates' rolling to the plugin's fix; LAMMPS runs it to the end, and the
+    bed still rides on the ring."""
     import yaml
 
     from granflow.run import rundir
@@ -177,9 +219,12 @@ def test_a_drum_whose_lining_is_one_body_runs_on_lammps(tmp_path: Path) -> None:
     data = yaml.safe_load((Path(__file__).parent / "scenes" / "tiny_tumbler.yaml").read_text())
     data["engine"] = "lammps"
     data["geometry"]["lining"] = "beads"
-    data["material"].update(rolling_friction=0.1, rolling_model="chrono-ring", rolling_radius="particle")
+    data["material"].update(rolling_friction=0.1, rolling_model="chrono-walls", rolling_radius="particle")
     res = run_scene(scene_from_dict(data), tmp_path, progress=False)
     deck = (res.run_dir / "in.lammps").read_text()
     assert "rolling/chrono spin" in deck and "body ${lining_type}" in deck
+    wall = next(ln for ln in deck.splitlines() if ln.startswith("fix") and "wall/gran" in ln)
+    assert "rolling" not in wall.split("granular", 1)[1]  # the plates' rolling is the plugin's
+    assert deck.count("rolling/chrono/plates") == 2  # at rest for the fill, then turning
     assert 10 < res.results["angle_deg"] < 70 and res.results["wall_speed_ratio"] > 0.8
     assert rundir.verify(res.run_dir) == []

@@ -21,9 +21,11 @@ __all__ = ["context", "contact_springs", "restitution_damping_ratio", "tangentia
 INSERT_TRIES = 1000
 
 #: rolling_model -> the kinematics of granflow's LAMMPS plugin (pair_style rolling/chrono), its file
-PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative", "chrono-ring": "spin"}
-#: rolling models whose plugin treats the drum's lining beads as the shapes of one rigid body
-PLUGIN_BODY_LINING = ("chrono-ring",)
+PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative", "chrono-walls": "spin"}
+#: rolling models whose plugin treats a lined drum's walls as rigid bodies turning about its axis:
+#: the lining beads as the shapes of one body (pair_style rolling/chrono ... body TYPE), the end
+#: plates as another (fix rolling/chrono/plates, in place of the wall fix's own rolling model)
+PLUGIN_WALL_BODIES = ("chrono-walls",)
 PLUGIN_FILE = "rollingchrono.so"  # loaded as ./rollingchrono.so: dlopen searches the library path for a bare name
 
 def plugin_kinematics(mat: Any) -> str | None:
@@ -135,10 +137,13 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
         # granflow's pair_style rolling/chrono over pair granular: mu_r on each particle's radius
         "rolling_plugin": None if kinematics is None else {
             "file": PLUGIN_FILE, "kinematics": kinematics, "rmax": fmt(parts.d_max / 2),
-            "body_lining": mat.rolling_model in PLUGIN_BODY_LINING,
+            "wall_bodies": mat.rolling_model in PLUGIN_WALL_BODIES,
+            "plates_coeff": f"{fmt(mur_w)} {fmt(mat.youngs_modulus)} {fmt(mat.poisson_ratio)} {fmt(e_w)}",
             "coeff": f"{fmt(mat.rolling_friction)} {fmt(mat.youngs_modulus)} {fmt(mat.poisson_ratio)} "
                      f"{fmt(mat.restitution)}"},
-        "wall_model": _model_string(e=e_w, mu=mu_w, springs=pw, rolling=mur_w > 0, twisting=mut_w > 0,
+        "wall_model": _model_string(e=e_w, mu=mu_w, springs=pw,
+                                    rolling=mur_w > 0 and mat.rolling_model not in PLUGIN_WALL_BODIES,
+                                    twisting=mut_w > 0,
                                     **common),
         # frictionless end caps: like LIGGGHTS' type 3, no sliding, rolling or twisting friction
         "cap_model": _model_string(e=e_w, mu=0.0, springs=None, rolling=False, twisting=False, **common),

@@ -22,7 +22,8 @@ from granflow.core.files import replacing
 
 from .lammps_contact import PLUGIN_FILE
 
-SOURCES = ("pair_rolling_chrono.cpp", "pair_rolling_chrono.h", "plugin.cpp")
+SOURCES = ("pair_rolling_chrono.cpp", "pair_rolling_chrono.h", "fix_rolling_chrono_plates.cpp",
+           "fix_rolling_chrono_plates.h", "plugin.cpp")
 SOURCE_DIR = Path(__file__).resolve().parent / "lammps_plugin"
 
 

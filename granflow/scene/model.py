@@ -43,11 +43,12 @@ class Material(Strict):
     rolling_friction: NonNegative = 0.0  # dimensionless mu_r
     #: LIGGGHTS: cdt | epsd | epsd2; LAMMPS: sds, or chrono (the drum reference's code: Chrono's
     #: SMC torque on the spins' contact-point velocity) and chrono-relative (the same torque on
-    #: the relative rotation, as CDT), both granflow's plugin; chrono-ring: chrono with a drum's
-    #: lining beads as one rigid body turning about the axis, as Chrono builds a lined drum (a
-    #: grain sees the ring's own speed as rolling velocity). None = the engine's default.
+    #: the relative rotation, as CDT), both granflow's plugin; chrono-walls: chrono with a lined
+    #: drum's walls (the lining ring, the end plates) as rigid bodies turning about the axis, as
+    #: Chrono builds a lined drum (a grain sees a wall's own speed as rolling velocity).
+    #: None = the engine's default.
     rolling_model: Literal["cdt", "epsd", "epsd2", "sds", "chrono", "chrono-relative",
-                           "chrono-ring"] | None = None
+                           "chrono-walls"] | None = None
     #: Rolling viscous damping eta_r (LIGGGHTS epsd only).
     rolling_damping: NonNegative | None = None
     #: the lever arm of the rolling torque mu_r |F_n| R that rolling_friction is defined with:

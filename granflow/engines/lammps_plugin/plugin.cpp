@@ -1,7 +1,9 @@
-/* Registers pair_style rolling/chrono with a LAMMPS built with the PLUGIN package:
+/* Registers pair_style rolling/chrono and fix rolling/chrono/plates with a LAMMPS built with
+   the PLUGIN package:
      plugin load rollingchrono.so */
 
 #include "lammps.h"
+#include "fix_rolling_chrono_plates.h"
 #include "pair_rolling_chrono.h"
 
 extern "C" {
@@ -29,6 +31,11 @@ static Pair *rolling_chrono_creator(LAMMPS *lmp)
   return new PairRollingChrono(lmp);
 }
 
+static Fix *rolling_chrono_plates_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixRollingChronoPlates(lmp, argc, argv);
+}
+
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
   lammpsplugin_t plugin;
@@ -40,5 +47,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.author = "granflow";
   plugin.creator.v1 = (lammpsplugin_factory1 *) &rolling_chrono_creator;
   plugin.handle = handle;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "rolling/chrono/plates";
+  plugin.info = "rolling friction of Chrono's multicore SMC solver against a drum's turning end plates (granflow)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &rolling_chrono_plates_creator;
   (*register_plugin)(&plugin, lmp);
 }
