@@ -8,14 +8,18 @@
 # bed is where they part. The drum of drum_plates.yaml (plates 5 d apart at Chrono's combined
 # 0.16, Fr 1e-2; LIGGGHTS' CDT read 35.29 +/- 0.25 deg) on LAMMPS with granflow's plugin:
 # the reference's kinematics, and the relative rotation as the control, everything else
-# the same, so the difference between the two is the kinematics alone.
+# the same, so the difference between the two is the kinematics alone. A third point builds the
+# walls as Chrono builds a lined drum (cecilysunday/chrono-isae sims/rundrum.cpp: the ring of
+# wall spheres one body, the end plates another, each turned about the axis): chrono-walls,
+# where a grain carried along by a wall sees the wall's own speed as rolling velocity.
 # Cost: ~1 core-hour a point (7 434 beads, 420 000 steps; LAMMPS).
 #   granflow sweep inputs/validation/drum_rolling.yaml --out runs
 name: drum-rolling
-description: the thinnest reference drum with the reference code's rolling torque, its kinematics and CDT's, on LAMMPS
+description: the thinnest reference drum with the reference code's rolling torque (its kinematics, CDT's, and its walls as turning bodies) on LAMMPS
 base: drum_base.yaml
 points:
   - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono}
   - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono-relative}
+  - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono-walls}
 slurm:
   time: "06:00:00"
