@@ -19,6 +19,11 @@ __all__ = ["context", "contact_springs", "restitution_damping_ratio", "tangentia
 #: in one round, close to LIGGGHTS insert/pack (~96 %); 100 gave 88 % and a denser,
 #: layered bed after the top-up rounds.
 INSERT_TRIES = 1000
+#: ... and in the top-up rounds after it: create_atoms checks every try against every atom, so
+#: a round that cannot place its particles (the region still full of the last round's grains)
+#: costs missing x tries x atoms; 1000 there spent 27 min of a 7 434-bead drum's fill in
+#: failed tries (drum_rolling.yaml's first point), where the freed space needs a few.
+TOPUP_TRIES = 50
 
 #: rolling_model -> the kinematics of granflow's LAMMPS plugin (pair_style rolling/chrono), its file
 PLUGIN_KINEMATICS = {"chrono": "spin", "chrono-relative": "relative", "chrono-walls": "spin"}
@@ -111,7 +116,7 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
     Keys: ``pair_model``, ``wall_model`` and ``cap_model`` (full contact-model strings),
     ``contact`` (the derived spring coefficients, for the deck's comments), ``lmp_classes``
     (atom type, diameter, count per size class), ``overlap`` (create_atoms spacing [m]) and
-    ``insert_tries``. Springs are set at the weight of a grain column ``bed_depth`` [m] deep.
+    ``insert_tries`` (the first round's create_atoms tries) and ``topup_tries`` (the later rounds'). Springs are set at the weight of a grain column ``bed_depth`` [m] deep.
     """
     mat, parts = scene.material, scene.particles
     d, m = plan.d_mean, plan.m_mean
@@ -155,4 +160,5 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
                                                        class_counts(plan.n_particles, parts.number_fractions())))],
         "overlap": fmt(parts.d_max),
         "insert_tries": INSERT_TRIES,
+        "topup_tries": TOPUP_TRIES,
     }
