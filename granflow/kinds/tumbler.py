@@ -27,6 +27,18 @@ from .base import (FRAME_DIR, FRAMES, Common, Fail, Kind, Setup, StopWatch, Warn
 from .shapes import Mesh, cylinder_y, disc_y, lining_beads, segments_for
 
 
+
+#: the fraction of a region that create_atoms' random placement fills in one round (1000 tries
+#: a bead) with spheres of the placement spacing, the largest grain's diameter: the 5 d
+#: reference drum's first round placed 0.44 (3 504 beads), its last hundreds at ~1000 failed
+#: tries each; 0.3 stops short of that
+PLACEMENT_FRACTION = 0.3
+
+
+def _capacity(volume: float, parts: Any) -> int:
+    """Beads that random placement at the largest grain's spacing fits into ``volume`` [m^3]."""
+    return max(1, int(PLACEMENT_FRACTION * volume / (math.pi * parts.d_max ** 3 / 6)))
+
 class AngleWarning(UserWarning):
     """The drum's angle is doubtful: drifting, a surface no line describes, a slumping bed."""
 
@@ -238,6 +250,10 @@ class TumblerKind(Kind):
             "centre_radius": geo.radius - 0.03 * d - d / 2,
             "centre_ylo": -cy,
             "centre_yhi": cy,
+            # what create_atoms can place in that region in one round: a bed that does not fit is
+            # placed over several rounds, each trying no more than fits, rather than failing
+            # 1000 tries a bead it cannot place
+            "centre_capacity": _capacity(math.pi * (geo.radius - 0.03 * d - d / 2) ** 2 * 2 * cy, scene.particles),
             # the smooth wall: the drum radius, or the shell behind the lining beads
             "shell_radius": tp.shell_radius,
         }
