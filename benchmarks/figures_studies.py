@@ -383,6 +383,8 @@ for _args in (
         ("pile-lift-table", "pile-lift", "Static angle", "The heap at slower lifts of the cylinder (5 and 2.5 mm/s)."),
         ("drum-plates-table", "drum-plates", "Dynamic angle",
          "The 5 d reference drum with its plates at Chrono's combined friction (0.16)."),
+        ("drum-rolling-table", "drum-rolling", "Dynamic angle",
+         "The 5 d reference drum on LAMMPS with the reference code's rolling torque (kinematics and walls)."),
         ("drum-prediction-table", "drum-prediction-calibrated-pile-mu-s", "Dynamic angle",
          "The blind drum prediction at the sliding friction calibrated on the pile.")):
     _table_block(*_args)
