@@ -12,7 +12,12 @@
 # walls as Chrono builds a lined drum (cecilysunday/chrono-isae sims/rundrum.cpp: the ring of
 # wall spheres one body, the end plates another, each turned about the axis): chrono-walls,
 # where a grain carried along by a wall sees the wall's own speed as rolling velocity.
-# Cost: ~1 core-hour a point (7 434 beads, 420 000 steps; LAMMPS).
+# The fourth point is the reference's kinematics in the 20 mm drum (plates at drum_base.yaml's
+# 0.45, 5 g, the fill of drum_reference.yaml's 5 g point, which LIGGGHTS' CDT read at
+# 30.63 +/- 0.06 deg): whether the 2.4 deg the kinematics lift the 5 d drum by carry to the
+# reference's thickness.
+# Cost: 0.5-1.0 core-hours a 5 d point (7 434 beads, 420 000 steps; LAMMPS), about 1.6 for the
+# 20 mm point (29 734 beads, 5 g turns the drum sqrt(5) times faster).
 #   granflow sweep inputs/validation/drum_rolling.yaml --out runs
 name: drum-rolling
 description: the thinnest reference drum with the reference code's rolling torque (its kinematics, CDT's, and its walls as turning bodies) on LAMMPS
@@ -21,5 +26,6 @@ points:
   - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono}
   - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono-relative}
   - {engine: lammps, geometry.length: 0.005, material.wall.friction: 0.16, material.rolling_model: chrono-walls}
+  - {engine: lammps, gravity: 5.0, run.seed: 107, material.rolling_model: chrono}
 slurm:
   time: "06:00:00"
