@@ -17,6 +17,15 @@ from granflow.engines.lammps import Sample, find_lammps, run_deck
 E, NU, E_REST, MU_R, RHO, D = 1e7, 0.3, 0.5, 0.1, 2500.0, 0.002
 DELTA = 1e-5      # overlap [m], held fixed
 DT, STEPS = 1e-8, 1000  # the sampled spin lags half a step: 5e-4 of the change
+#: the start of every deck here: SI units, the plugin, spheres in a 2 cm box
+DECK_HEAD = """units si
+plugin load ./rollingchrono.so
+atom_style sphere
+atom_modify map array
+boundary f f f
+comm_modify vel yes
+region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
+"""
 
 
 def _plugin(tmp_path: Path) -> Path:
@@ -36,14 +45,7 @@ def _spins(tmp_path: Path, kinematics: str, w1: float, w2: float, v2: float = 0.
     of atom type 2, a shape of the plugin's rigid body."""
     _plugin(tmp_path)
     deck = tmp_path / f"in.{kinematics}"
-    deck.write_text(f"""units si
-plugin load ./rollingchrono.so
-atom_style sphere
-atom_modify map array
-boundary f f f
-comm_modify vel yes
-region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
-create_box 2 box
+    deck.write_text(DECK_HEAD + f"""create_box 2 box
 create_atoms 1 single 0 0 0 units box
 create_atoms 2 single {D - DELTA} 0 0 units box
 set group all diameter {D}
@@ -122,16 +124,9 @@ def test_a_turning_plate_turns_a_grain_at_rest_against_it(tmp_path: Path, period
     about -x by mu_r F_n s t / I (Hertz against a plate: R* = R). A plate at rest: nothing."""
     _plugin(tmp_path)
     x0, r = 0.005, D / 2
-    yhi = r - DELTA  # the grain at the origin overlaps the plate by DELTA
+    yhi = r - DELTA  # the grain (at y = 0) overlaps the plate by DELTA
     deck = tmp_path / "in.plates"
-    deck.write_text(f"""units si
-plugin load ./rollingchrono.so
-atom_style sphere
-atom_modify map array
-boundary f f f
-comm_modify vel yes
-region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
-create_box 1 box
+    deck.write_text(DECK_HEAD + f"""create_box 1 box
 create_atoms 1 single {x0} 0 0 units box
 set type 1 diameter {D}
 set type 1 density {RHO}

@@ -21,8 +21,9 @@ __all__ = ["context", "contact_springs", "restitution_damping_ratio", "tangentia
 INSERT_TRIES = 1000
 #: ... and in the top-up rounds after it: create_atoms checks every try against every atom, so
 #: a round that cannot place its particles (the region still full of the last round's grains)
-#: costs missing x tries x atoms; 1000 there spent 27 min of a 7 434-bead drum's fill in
-#: failed tries (drum_rolling.yaml's first point), where the freed space needs a few.
+#: costs missing x tries x atoms; at 1000 tries in every round (and a first round asked for
+#: more beads than its region holds: the kinds' centre_capacity now caps it), a 7 434-bead
+#: drum's fill spent 27 min in failed tries (drum_rolling.yaml's first point), 19 s after both.
 TOPUP_TRIES = 50
 
 #: rolling_model -> the kinematics of granflow's LAMMPS plugin (pair_style rolling/chrono), its file
