@@ -162,3 +162,24 @@ def test_cli_prune_checks_every_folder_before_removing_anything(tmp_path: Path, 
     # named twice (the folder and the one holding it): removed once, no error the second time
     assert main(["prune", str(tmp_path), str(tmp_path / "runs"), "--yes"]) == 0
     assert capsys.readouterr().out.count("removed ") == 1 and not kept.exists()
+
+
+def test_a_run_stopped_by_the_user_is_interrupted_not_failed(tmp_path: Path):
+    """granflow records a Ctrl-C or SIGTERM in failed.json (type KeyboardInterrupt, no
+    manifest); status calls that run interrupted, and a real error still failed."""
+    import json
+    import shutil
+
+    from granflow.run.status import status_of
+
+    d = tmp_path / "hopper-1"
+    d.mkdir()
+    shutil.copy(SCENES / "tiny_hopper.yaml", d / rundir.SCENE_YAML)
+    (d / rundir.FAILED).write_text(json.dumps({"status": "failed", "error": "KeyboardInterrupt",
+                                               "type": "KeyboardInterrupt"}))
+    st = status_of(d)
+    assert st.state == "interrupted" and "runs again from the start" in st.detail
+    (d / rundir.FAILED).write_text(json.dumps({"status": "failed", "error": "ERROR: Lost atoms",
+                                               "type": "EngineError"}))
+    st = status_of(d)
+    assert st.state == "failed" and "Lost atoms" in st.detail

@@ -149,9 +149,13 @@ def status_of(run_dir: Path) -> RunStatus:
     again = f"resumes from its {ck.label} checkpoint (step {ck.step}) when run again" if ck else ""
     if (run_dir / rundir.FAILED).exists():
         try:
-            why = json.loads((run_dir / rundir.FAILED).read_text()).get("error", "?")
-        except (OSError, ValueError):
-            why = "?"
+            record = json.loads((run_dir / rundir.FAILED).read_text())
+            why, kind = record.get("error", "?"), record.get("type")
+        except (OSError, ValueError, AttributeError):
+            why, kind = "?", None
+        if kind == "KeyboardInterrupt":  # stopped (Ctrl-C, SIGTERM), not failed: nothing to mend
+            return RunStatus(run_dir, "interrupted",
+                             again or "stopped before its first checkpoint: runs again from the start")
         if (run_dir / rundir.ENGINE_DONE).exists():  # the analysis failed, not the engine
             again = "the engine had finished: a re-run analyses its output again"
         return RunStatus(run_dir, "failed", f"{why}; {again}" if again else why)
