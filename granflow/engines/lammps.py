@@ -136,9 +136,9 @@ class Lammps(Engine):
         if mat.rolling_model in lammps_contact.PLUGIN_KINEMATICS and mat.rolling_radius != "particle":
             fail("material.rolling_radius", f"rolling_model '{mat.rolling_model}' puts the torque on each "
                  "particle's own radius, as the reference's code: set rolling_radius: particle")
-        if mat.rolling_model == "chrono-walls" and (scene.geometry.kind != "tumbler"
-                                                   or getattr(scene.geometry, "lining", None) != "beads"):
-            fail("material.rolling_model", "'chrono-walls' treats a lined drum's walls as turning bodies: "
+        if mat.rolling_model in lammps_contact.PLUGIN_WALL_BODIES and (
+                scene.geometry.kind != "tumbler" or getattr(scene.geometry, "lining", None) != "beads"):
+            fail("material.rolling_model", f"'{mat.rolling_model}' treats a lined drum's walls as turning bodies: "
                  "it needs geometry.kind: tumbler with lining: beads (else use 'chrono')")
         if mat.rolling_damping is not None:
             fail("material.rolling_damping", "only used with LIGGGHTS rolling_model 'epsd'")

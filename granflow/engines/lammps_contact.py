@@ -116,8 +116,9 @@ def context(scene: Any, plan: Any, bed_depth: float) -> dict[str, Any]:
 
     Keys: ``pair_model``, ``wall_model`` and ``cap_model`` (full contact-model strings),
     ``contact`` (the derived spring coefficients, for the deck's comments), ``lmp_classes``
-    (atom type, diameter, count per size class), ``overlap`` (create_atoms spacing [m]) and
-    ``insert_tries`` (the first round's create_atoms tries) and ``topup_tries`` (the later rounds'). Springs are set at the weight of a grain column ``bed_depth`` [m] deep.
+    (atom type, diameter, count per size class), ``overlap`` (create_atoms spacing [m]),
+    ``insert_tries`` and ``topup_tries`` (create_atoms tries a particle in the first fill round
+    and in the later ones). Springs are set at the weight of a grain column ``bed_depth`` [m] deep.
     """
     mat, parts = scene.material, scene.particles
     d, m = plan.d_mean, plan.m_mean

@@ -27,7 +27,6 @@ from .base import (FRAME_DIR, FRAMES, Common, Fail, Kind, Setup, StopWatch, Warn
 from .shapes import Mesh, cylinder_y, disc_y, lining_beads, segments_for
 
 
-
 #: the fraction of a region that create_atoms' random placement fills in one round (1000 tries
 #: a bead) with spheres of the placement spacing, the largest grain's diameter: the 5 d
 #: reference drum's first round placed 0.44 (3 504 beads), its last hundreds at ~1000 failed
@@ -38,6 +37,7 @@ PLACEMENT_FRACTION = 0.3
 def _capacity(volume: float, parts: Any) -> int:
     """Beads that random placement at the largest grain's spacing fits into ``volume`` [m^3]."""
     return max(1, int(PLACEMENT_FRACTION * volume / (math.pi * parts.d_max ** 3 / 6)))
+
 
 class AngleWarning(UserWarning):
     """The drum's angle is doubtful: drifting, a surface no line describes, a slumping bed."""
@@ -227,6 +227,7 @@ class TumblerKind(Kind):
         ins_half = half if plan.periodic_axis else half - 0.03 * d
         spin_chunks, spin_rem = spinup_split(plan)
         cy = half if plan.periodic_axis else half - 0.03 * d - d / 2
+        centre_r = geo.radius - 0.03 * d - d / 2
         return {
             "drum_radius": geo.radius,
             "drum_length": geo.length,
@@ -247,13 +248,13 @@ class TumblerKind(Kind):
             "early_stop": scene.run.rotate.target_stderr_deg is not None,
             # region walls (LAMMPS) and engines that place centres (create_atoms)
             "drum_half": half,
-            "centre_radius": geo.radius - 0.03 * d - d / 2,
+            "centre_radius": centre_r,
             "centre_ylo": -cy,
             "centre_yhi": cy,
             # what create_atoms can place in that region in one round: a bed that does not fit is
             # placed over several rounds, each trying no more than fits, rather than failing
             # 1000 tries a bead it cannot place
-            "centre_capacity": _capacity(math.pi * (geo.radius - 0.03 * d - d / 2) ** 2 * 2 * cy, scene.particles),
+            "centre_capacity": _capacity(math.pi * centre_r ** 2 * 2 * cy, scene.particles),
             # the smooth wall: the drum radius, or the shell behind the lining beads
             "shell_radius": tp.shell_radius,
         }
