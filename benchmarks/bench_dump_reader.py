@@ -19,7 +19,6 @@ benchmarks/results/dump_reader.csv and .md.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import platform
@@ -244,6 +243,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         child(*args.child)
         return 0
+    # imported here: the reader children run this file as a plain script, and must not pay for it
+    from benchmarks.common import write_csv, write_file
+
     WORK.mkdir(exist_ok=True)
     RESULTS.mkdir(exist_ok=True)
     t = time.perf_counter()
@@ -290,11 +292,7 @@ def main(argv: list[str] | None = None) -> int:
                          "peak_rss_mb": round(r["peak_rss_mb"], 1),
                          "read_rss_mb": round(r["peak_rss_mb"] - r["rss_after_import_mb"], 1),
                          "checksum_x": f"{r['check']:.6e}"})
-    with open(RESULTS / "dump_reader.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=FIELDS)
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: row.get(k, "") for k in FIELDS})
+    write_csv(RESULTS / "dump_reader.csv", FIELDS, [{k: row.get(k, "") for k in FIELDS} for row in rows])
     frame_mb = 40000 * 80 / 1e6
     md = [
         "# Dump reader benchmark",
@@ -324,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['read_s']} | {r['mb_per_s']} | {r['user_s']} | {r['sys_s']} | {r['peak_rss_mb']} | "
                   f"{r['read_rss_mb']} | {r['checksum_x']} | {r['status']} |")
     md.append("")
-    (RESULTS / "dump_reader.md").write_text("\n".join(md))
+    write_file(RESULTS / "dump_reader.md", "\n".join(md))
     print("\n".join(md))
     return 0
 

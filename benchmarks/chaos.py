@@ -49,6 +49,7 @@ from typing import Any
 import yaml
 
 from benchmarks.chaos_faults import FAULTS, Soak, digest, processes_under, sweep_cmd
+from benchmarks.common import csv_text, write_file
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -279,11 +280,7 @@ def summarise(figs: list[dict[str, Any]], checks: list[dict[str, Any]], args: ar
 
 
 def table_csv(rows: list[dict[str, Any]]) -> str:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["phase"], lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    return buf.getvalue()
+    return csv_text(list(rows[0]) if rows else ["phase"], rows, lineterminator="\n")
 
 
 def fault_csv(phases: list[tuple[str, Soak, dict[str, Any], float, float]]) -> str:
@@ -352,9 +349,9 @@ def main(argv: list[str] | None = None) -> int:
     RESULTS.mkdir(exist_ok=True)
     figs = [figures(*ph) for ph in phases]
     md = summarise(figs, [ph[2] for ph in phases], args)
-    (RESULTS / "chaos.md").write_text(md)
-    (RESULTS / "chaos.csv").write_text(table_csv(figs))
-    (RESULTS / "chaos_faults.csv").write_text(fault_csv(phases))
+    write_file(RESULTS / "chaos.md", md)
+    write_file(RESULTS / "chaos.csv", table_csv(figs))
+    write_file(RESULTS / "chaos_faults.csv", fault_csv(phases))
     print(md)
     return 0 if all(f["survived"] == f["faults"] for f in figs) else 1
 

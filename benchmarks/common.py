@@ -225,19 +225,34 @@ def drum_run(run: Path) -> tuple[dict[str, Any], float, list[Any]]:
     return scene, float(d), list(DumpSeries(sorted((run / "dump").glob("*.dump"))))
 
 
-def write_results(stem: str, fields: list[str], rows: list[dict[str, Any]], text: str) -> None:
-    """benchmarks/results/<stem>.csv (``rows`` under ``fields``) and <stem>.md (``text``), each
-    written whole or not at all, and ``text`` printed."""
+def csv_text(fields: list[str], rows: list[dict[str, Any]], lineterminator: str = "\r\n") -> str:
+    """``rows`` under the header ``fields`` as CSV text (a missing field is left empty)."""
     import csv
     import io
 
-    from granflow.core.files import atomic_write_text
-
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\r\n")
+    w = csv.DictWriter(buf, fieldnames=fields, restval="", lineterminator=lineterminator)
     w.writeheader()
     w.writerows(rows)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(RESULTS / f"{stem}.csv", buf.getvalue())
-    atomic_write_text(RESULTS / f"{stem}.md", text)
+    return buf.getvalue()
+
+
+def write_file(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (its folder made if missing)."""
+    from granflow.core.files import atomic_write_text
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, text)
+
+
+def write_csv(path: Path, fields: list[str], rows: list[dict[str, Any]], lineterminator: str = "\r\n") -> None:
+    """``rows`` under ``fields`` to the CSV file ``path``, whole or not at all."""
+    write_file(path, csv_text(fields, rows, lineterminator))
+
+
+def write_results(stem: str, fields: list[str], rows: list[dict[str, Any]], text: str) -> None:
+    """benchmarks/results/<stem>.csv (``rows`` under ``fields``) and <stem>.md (``text``), each
+    written whole or not at all, and ``text`` printed."""
+    write_csv(RESULTS / f"{stem}.csv", fields, rows)
+    write_file(RESULTS / f"{stem}.md", text)
     print(text)

@@ -18,7 +18,6 @@ Writes benchmarks/results/cost_vs_size.{csv,md,png}. Figures, not test assertion
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import statistics
 import sys
@@ -34,7 +33,7 @@ PROBE = ROOT / "benchmarks" / "scenes" / "size_100k.yaml"
 SIZES = (5_000, 10_000, 20_000, 50_000, 100_000)
 N_REF, D_REF = 100_000, 0.1  # particles, m: the probe file's own count and silo diameter
 
-from benchmarks.common import MEASURING, loop_lines
+from benchmarks.common import MEASURING, loop_lines, write_csv, write_file
 
 
 def silo_diameter(n: int) -> float:
@@ -154,12 +153,9 @@ def main(argv: list[str] | None = None) -> int:
         version = eng.read_text().strip() if eng.exists() else ""
     RESULTS.mkdir(parents=True, exist_ok=True)
     keys = list(dict.fromkeys(k for r in rows for k in r))
-    with open(RESULTS / "cost_vs_size.csv", "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=keys)
-        wr.writeheader()
-        wr.writerows(rows)
+    write_csv(RESULTS / "cost_vs_size.csv", keys, rows)
     text = report(rows, args.jobs, version)
-    (RESULTS / "cost_vs_size.md").write_text(text)
+    write_file(RESULTS / "cost_vs_size.md", text)
     if any(not r.get("failed") for r in rows):
         plot(rows, RESULTS / "cost_vs_size.png")
     print(text)

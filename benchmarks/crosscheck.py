@@ -13,13 +13,14 @@ Writes benchmarks/results/crosscheck.{csv,md}; timings are figures, not assertio
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import platform
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from benchmarks.common import write_csv, write_file
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -89,10 +90,7 @@ def main() -> int:
          "wall_liggghts_s": f"{tum['liggghts']['wall_s']:.0f}", "wall_lammps_s": f"{tum['lammps']['wall_s']:.0f}"},
     ]
     RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "crosscheck.csv", "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=list(table[0]))
-        wr.writeheader()
-        wr.writerows(table)
+    write_csv(RESULTS / "crosscheck.csv", list(table[0]), table)
     per_seed = ["| engine | seed | W [g/s] (within-run stderr) | wall s |", "|---|---|---|---|"]
     per_seed += [f"| {r['engine']} | {r['seed']} | {r['W'] * 1e3:.2f} ({r['W_err'] * 1e3:.2f}) | {r['wall_s']:.0f} |"
                  for e in hop for r in hop[e]]
@@ -109,7 +107,7 @@ def main() -> int:
         lines.append(f"| {r['scene']} | {r['quantity']} | {r['liggghts']} | {r['lammps']} | {r['difference']} | "
                      f"{r['bound']} | {'yes' if r['pass'] else 'NO'} | {r['wall_liggghts_s']} | {r['wall_lammps_s']} |")
     lines += ["\n## Hopper runs\n"] + per_seed
-    (RESULTS / "crosscheck.md").write_text("\n".join(lines) + "\n")
+    write_file(RESULTS / "crosscheck.md", "\n".join(lines) + "\n")
     print("\n".join(lines[3:]))
     return 0
 

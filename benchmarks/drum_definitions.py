@@ -19,7 +19,6 @@ Writes benchmarks/results/drum_definitions.{csv,md}. Units: mm, deg.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import warnings
 from pathlib import Path

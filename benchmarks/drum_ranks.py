@@ -17,7 +17,6 @@ of N ranks over one and what a point of the reference series then costs.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import shutil
 import subprocess

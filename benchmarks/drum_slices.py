@@ -17,7 +17,6 @@ Writes benchmarks/results/drum_slices.{csv,md}. Units: mm, deg.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import warnings
 from pathlib import Path

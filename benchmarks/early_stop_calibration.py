@@ -26,7 +26,6 @@ about two minutes on one core.
 from __future__ import annotations
 
 import argparse
-import csv
 import hashlib
 import math
 import statistics
@@ -40,7 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 from granflow.analysis.synthetic import hopper_table
-from benchmarks.common import HOPPER_WINDOW, full_length_runs
+from benchmarks.common import HOPPER_WINDOW, full_length_runs, write_csv, write_file
 
 TARGETS = (0.02, 0.03)
 RULES = {"pooled (shipped)": True, "own estimate per check": False}
@@ -198,10 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     syn, zs = synthetic(flow, args.tables, run_for)
     rows = syn + (recorded(tables, run_for) if tables else [])  # no recorded table: synthetic only
     args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "early_stop_calibration.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(args.out / "early_stop_calibration.csv", list(rows[0]), rows)
     plot(zs, args.out / "early_stop_calibration.png")
     src = f"{len(tables)} recorded tables under `{args.runs.name}/`" if tables else "no recorded table: default figures"
     lines = ["# Early-stopped hopper: how honest is the error bar?\n",
@@ -219,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
                      f"{r['median_stop_s']:.2f} | {r['z_mean']:+.2f} | {r['z_sd']:.2f} | {r['rms_rel_error']:.1%} |")
     lines.append("\nPlot: `early_stop_calibration.png` (the pooled rule's z on the as-recorded synthetic tables).")
     text = "\n".join(lines) + "\n"
-    (args.out / "early_stop_calibration.md").write_text(text)
+    write_file(args.out / "early_stop_calibration.md", text)
     print(text)
     return 0
 

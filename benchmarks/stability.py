@@ -17,12 +17,12 @@ point costs seconds; these are figures, not test assertions.
 
 from __future__ import annotations
 
-import csv
 import tempfile
 import time
 import warnings
 from pathlib import Path
 
+from benchmarks.common import write_csv, write_file
 from granflow.core.errors import AnalysisError, GranflowError, SceneError
 from granflow.run.pipeline import run_scene
 from granflow.scene.loading import load_yaml, scene_from_dict
@@ -131,10 +131,7 @@ def main() -> int:
             print(f"{scene:12s} {case:50s} {outcome:12s} {wall:6.1f} s  {detail[:80]}", flush=True)
             rows.append({"part": "stress", "scene": scene, "case": case, "result": outcome, "detail": detail})
     RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "stability.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(RESULTS / "stability.csv", list(rows[0]), rows)
     md = ["# Stability under stress\n", f"`make stability`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
           "tiny test scenes with shortened phases, LIGGGHTS 3.8.0.\n",
           "## Critical timestep fraction (of the Rayleigh time)\n",
@@ -142,7 +139,7 @@ def main() -> int:
     md += [f"| {r['scene']} | {r['case']} | {r['result']} | {r['detail']} |" for r in rows if r["part"] == "critical"]
     md += ["\n## Stress scenes\n", "| scene | case | outcome | detail |", "|---|---|---|---|"]
     md += [f"| {r['scene']} | {r['case']} | {r['result']} | {r['detail']} |" for r in rows if r["part"] == "stress"]
-    (RESULTS / "stability.md").write_text("\n".join(md) + "\n")
+    write_file(RESULTS / "stability.md", "\n".join(md) + "\n")
     return 0
 
 

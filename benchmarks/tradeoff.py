@@ -25,7 +25,6 @@ Timings are figures, not test assertions.
 from __future__ import annotations
 
 import argparse
-import csv
 import hashlib
 import json
 import math
@@ -39,7 +38,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import HOPPER_WINDOW, RESULTS, ROOT, full_length_runs, run_data, throughput_by_size
+from benchmarks.common import (HOPPER_WINDOW, RESULTS, ROOT, full_length_runs, run_data, throughput_by_size,
+                               write_csv, write_file)
 from benchmarks.tradeoff_report import extra_sections, frame_profile, plot, report, write_replay_csv
 from granflow.analysis.massflow import read_massflow
 from granflow.analysis.stats import correlated_mean
@@ -419,10 +419,7 @@ def main(argv: list[str] | None = None) -> int:
     allrows = [r for rows in rows_by_kind.values() for r in rows] + early
     keys = list(dict.fromkeys(k for r in allrows for k in r))
     stem = "tradeoff" if args.grid == "quick" else f"tradeoff_{args.grid}"
-    with open(RESULTS / f"{stem}.csv", "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=keys)
-        wr.writeheader()
-        wr.writerows(allrows)
+    write_csv(RESULTS / f"{stem}.csv", keys, allrows)
     sizes = throughput_by_size([ROOT / "runs"] + [Path(x) for x in args.sizes_from])
     t0 = time.monotonic()
     subprocess.run([sys.executable, "-m", "granflow", "--version"], capture_output=True, check=False)
@@ -434,7 +431,7 @@ def main(argv: list[str] | None = None) -> int:
                      f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     text = (report(rows_by_kind, args, version, scatter)
             + extra_sections(early, rows_by_kind, sizes, startup_s, replay, drum_replay))
-    (RESULTS / f"{stem}.md").write_text(text)
+    write_file(RESULTS / f"{stem}.md", text)
     plot(rows_by_kind, RESULTS / f"{stem}.png")
     print(text)
     return 0

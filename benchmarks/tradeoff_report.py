@@ -5,7 +5,6 @@ Markdown tables, the plot of cost against error and the early-stop replays as CS
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import platform
 import statistics
@@ -13,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import HOPPER_WINDOW, NOT_FINISHED, fmt
+from benchmarks.common import HOPPER_WINDOW, NOT_FINISHED, fmt, write_csv
 
 GOAL = {"hopper": 0.03, "tumbler": 1.0}  # fast profile: within 3 % of the rate, 1 deg of the angle
 GOAL_SPEEDUP = 10.0
@@ -149,10 +148,7 @@ def replay_rows(replay: list[dict[str, Any]], drum_replay: list[dict[str, Any]],
 def write_replay_csv(path: Path, replay: list[dict[str, Any]], drum_replay: list[dict[str, Any]], source: str) -> None:
     """Write the early-stop replays to ``path`` (benchmarks/results/{stem}_replay.csv); ``source``
     names the command that produced them."""
-    with open(path, "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=REPLAY_FIELDS)
-        wr.writeheader()
-        wr.writerows(replay_rows(replay, drum_replay, source))
+    write_csv(path, REPLAY_FIELDS, replay_rows(replay, drum_replay, source))
 
 
 def frame_profile(series: list[list[float]]) -> list[float]:

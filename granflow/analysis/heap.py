@@ -82,7 +82,6 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     if on.sum() < 20:
         raise AnalysisError(f"{frame.source}: only {int(on.sum())} beads on the base: no heap to measure")
     rho, top = rho[on], xyz[on, 2] + r[on] - base_z
-    phi = np.arctan2(xyz[on, 1] - center[1], xyz[on, 0] - center[0])
     cell = np.floor(np.column_stack([xyz[on, 0] - center[0], xyz[on, 1] - center[1]]) / d).astype(np.int64)
     keys, inv = np.unique(cell, axis=0, return_inverse=True)
     col_top = np.full(len(keys), -np.inf)
