@@ -63,6 +63,7 @@ def test_bad_calibration_files_are_refused_in_one_line(tmp_path, capsys, over, m
     (b"\xff\xfe name: x", "not a UTF-8 text file"),
     (b"targets: [unclosed\n", "invalid YAML"),
     (b"- a list\n", "a calibration must be a YAML mapping"),
+    (b"name: a\nbudget: 4\nbudget: 8\n", "key 'budget' given twice (first on line 2)"),
 ])
 def test_unreadable_calibration_files_are_refused_in_one_line(tmp_path, capsys, raw, msg):
     path = tmp_path / "cal.yaml"

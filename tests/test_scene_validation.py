@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import subprocess
 import sys
 import warnings
@@ -158,12 +159,21 @@ def test_default_scenes_are_valid():
     (b"name: [unclosed\n", "invalid YAML"),
     (b"\xff\xfe\xfa", "not a UTF-8 text file"),
     (b"!!python/object/apply:os.system ['echo pwned']\n", "invalid YAML"),
+    (b"name: a\nmaterial: {density: 1}\nname: b\n", "line 3 invalid YAML (key 'name' given twice (first on line 1))"),
+    (b"material:\n  density: 2500\n  friction: 0.5\n  density: 2600\n", "key 'density' given twice (first on line 2)"),
 ])
 def test_unreadable_files_get_a_clear_error(tmp_path, content, expect):
     f = tmp_path / "scene.yaml"
     f.write_bytes(content)
-    with pytest.raises(SceneError, match=expect.replace("(", r"\(")):
+    with pytest.raises(SceneError, match=re.escape(expect)):
         load_scene(f)
+
+
+def test_merge_keys_may_still_be_overridden(tmp_path):
+    # '<<: *base' then a key of its own is how YAML overrides a shared block: not a repeat
+    f = tmp_path / "m.yaml"
+    f.write_text("base: &b {friction: 0.5, density: 2500}\nmaterial:\n  <<: *b\n  friction: 0.3\n")
+    assert load_yaml(f)["material"] == {"friction": 0.3, "density": 2500}
 
 
 def test_cli_prints_one_line_and_launches_nothing(tmp_path):

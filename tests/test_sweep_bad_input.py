@@ -46,6 +46,8 @@ CASES: list[tuple[Any, str]] = [
     (b"grid: [unclosed\n", "invalid YAML"),
     (b"- a\n- list\n", "a sweep must be a YAML mapping"),
     (b"!!python/object/apply:os.system ['id']\n", "invalid YAML"),
+    (b"base: a.yaml\ngrid: {material.friction: [0.3]}\ngrid: {material.friction: [0.5]}\n",
+     "key 'grid' given twice (first on line 2)"),
     # top level
     ({"grid": GRID}, "'base' is missing"),
     (sweep(grdi=GRID), "unknown top-level key 'grdi'"),

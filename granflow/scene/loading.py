@@ -21,6 +21,30 @@ from .model import Scene
 __all__ = ["load_yaml", "load_scene", "scene_from_dict"]
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """The safe loader, refusing a key given twice in one mapping (plain YAML keeps the last
+    silently, so a scene with two ``material:`` blocks would lose the first without a word)."""
+
+
+def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode) -> dict[Any, Any]:
+    first: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":  # '<<: *base' may be overridden by design
+            continue
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            line = first.setdefault(key, key_node.start_mark.line)
+        except TypeError:  # an unhashable key: construct_mapping names it
+            continue
+        if line != key_node.start_mark.line:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key '{key}' given twice (first on line {line + 1})", key_node.start_mark)
+    return loader.construct_mapping(node, deep=True)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
 def load_yaml(path: Path | str, what: str = "scene") -> dict[str, Any]:
     """Read a YAML mapping with the safe loader; errors name the file (a ``what`` file)."""
     path = Path(path)
@@ -31,7 +55,7 @@ def load_yaml(path: Path | str, what: str = "scene") -> dict[str, Any]:
     if b"\x00" in raw:
         raise SceneError(f"{path}: not a YAML text file (binary content)")
     try:
-        data = yaml.safe_load(raw.decode("utf-8"))
+        data = yaml.load(raw.decode("utf-8"), Loader=_UniqueKeyLoader)  # noqa: S506 (a safe loader)
     except UnicodeDecodeError:
         raise SceneError(f"{path}: not a UTF-8 text file") from None
     except yaml.YAMLError as e:
