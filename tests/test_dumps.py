@@ -11,7 +11,7 @@ import pytest
 from granflow.analysis.synthetic import SynthFrame, frame_text, write_dump, write_per_frame
 
 import granflow.analysis.dumpindex as dumpindex
-from granflow.analysis.dumps import DumpSeries, read_frames
+from granflow.analysis.dumps import DumpSeries, describe_paths, read_frames
 from granflow.core.errors import DumpError
 
 LO, HI = (-0.02, -0.01, 0.0), (0.02, 0.03, 0.08)
@@ -152,6 +152,18 @@ def test_truncated_last_frame_warns_and_is_skipped(tmp_path):
     p.write_text(text[:-10])
     with pytest.warns(UserWarning, match="truncated last frame"):
         assert len(DumpSeries(p)) == 1
+
+
+def test_a_dump_with_only_a_truncated_frame_is_refused_by_name(tmp_path):
+    from granflow.analysis.repose import repose_from_dumps
+    from granflow.core.errors import AnalysisError
+
+    p = tmp_path / "only.dump"
+    p.write_text(frame_text(make_frames(counts=(9,))[0])[:-20])
+    with pytest.warns(UserWarning, match="truncated last frame"), \
+            pytest.raises(AnalysisError, match=f"^{p}: no complete frames$"):
+        repose_from_dumps(str(p), "y", (0.0, 0.0), 0.03)
+    assert describe_paths(["a", "b", "c", "d"]) == "a, b and 2 more" and describe_paths([]) == "no dump files"
 
 
 def test_complete_file_gives_no_warning(tmp_path):

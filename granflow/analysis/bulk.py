@@ -9,7 +9,7 @@ import numpy as np
 
 from granflow.core.errors import AnalysisError
 
-from .dumps import DumpSeries
+from .dumps import DumpSeries, describe_paths
 from .frames import Frame
 
 __all__ = ["bulk_density", "BulkDensityResult", "settled_bed_region", "auto_bulk_density", "bulk_density_from_dump"]
@@ -59,7 +59,7 @@ def bulk_density_from_dump(paths, frame: int = -1, **kw) -> "BulkDensityResult":
     """:func:`auto_bulk_density` of one frame (default the last) of dump file(s); keywords as that function."""
     series = DumpSeries(paths)
     if len(series) == 0:
-        raise AnalysisError(f"{paths}: no complete frames")
+        raise AnalysisError(f"{describe_paths(paths)}: no complete frames")
     return auto_bulk_density(series[frame], **kw)
 
 

@@ -143,6 +143,14 @@ def expand_paths(paths: PathLike | Iterable[PathLike]) -> list[str]:
     return out
 
 
+def describe_paths(paths: PathLike | Iterable[PathLike]) -> str:
+    """Pure: dump path(s) as a message names them: one, two, or the first two and how many more."""
+    names = [str(paths)] if isinstance(paths, (str, os.PathLike)) else [str(p) for p in paths]
+    if len(names) <= 2:
+        return ", ".join(names) or "no dump files"
+    return f"{names[0]}, {names[1]} and {len(names) - 2} more"
+
+
 class DumpSeries:
     """All frames of one or more dump files, sorted by timestep (stable), read lazily.
 

@@ -36,7 +36,7 @@ import numpy as np
 from granflow.core.errors import AnalysisError
 
 from .drumquality import Drift, SurfaceQuality, drift, kink, line_rms, surface_quality, wall_speed_ratios
-from .dumps import DumpSeries
+from .dumps import DumpSeries, describe_paths
 from .flowlayer import LayerSamples
 from .frames import Frame
 from .stats import correlated_mean
@@ -338,5 +338,5 @@ def repose_from_dumps(paths, axis: str, center: Sequence[float], radius: float, 
     """:func:`repose_angle` on the frames ``start:stop:step`` of dump file(s) (path, glob or list)."""
     series = DumpSeries(paths, progress=progress)
     if len(series) == 0:
-        raise AnalysisError(f"{paths}: no complete frames")
+        raise AnalysisError(f"{describe_paths(paths)}: no complete frames")
     return repose_angle(series.iter(start, stop, step), axis, center, radius, **kw)
