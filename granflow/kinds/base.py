@@ -201,6 +201,12 @@ class Kind(ABC):
         """What decides an early stop while the engine runs (None: this kind never stops early)."""
         return None
 
+    def earlier_plans(self, scene: Any, plan: Any) -> list[Any]:
+        """Plans an earlier granflow drew this scene's deck from where today's differs, so
+        that a run it left interrupted still resumes: the run goes on under the plan whose
+        deck its own deck is ([] where nothing changed)."""
+        return []
+
     @abstractmethod
     def resume_context(self, scene: Any, plan: Any, ck: Any) -> dict[str, Any]:
         """The deck's ``resume`` values for a checkpoint past the settle (label, step, marks,

@@ -9,6 +9,7 @@ SI units; gravity along -z.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import warnings
@@ -23,7 +24,7 @@ from granflow.core import physics
 from granflow.core.errors import AnalysisError
 from granflow.core.fields import NonNegative, Positive, Strict, added
 
-from .base import (FRAME_DIR, FRAMES, Common, Fail, Kind, Setup, StopWatch, Warn, cut_frames, frame_files,
+from .base import (FRAME_DIR, FRAMES, Common, Fail, Kind, Setup, StopWatch, Warn, cut_frames, every, frame_files,
                    frame_names, steps)
 from .shapes import Mesh, cylinder_y, disc_y, lining_beads, plate_beads, segments_for
 
@@ -33,6 +34,11 @@ from .shapes import Mesh, cylinder_y, disc_y, lining_beads, plate_beads, segment
 #: reference drum's first round placed 0.44 (3 504 beads), its last hundreds at ~1000 failed
 #: tries each; 0.3 stops short of that
 PLACEMENT_FRACTION = 0.3
+#: frames between the measuring loop's early-stop looks
+FRAMES_PER_LOOK = 5
+#: a look longer than this many restart intervals is run in passes of one frame, so that the
+#: drum's checkpoints keep ``run.restart_interval`` (a slow drum's look can be an hour of wall time)
+LOOK_SPLIT_FACTOR = 1.5
 
 
 def _capacity(volume: float, parts: Any) -> int:
@@ -116,8 +122,8 @@ class TumblerPlan:
     froude: float
     spinup_steps: int
     rotate_steps: int  # steps of the measured window (whole loop passes)
-    rotate_chunk: int  # steps per pass of the measuring loop (5 frames: an early-stop look)
-    rotate_max_chunks: int
+    rotate_chunk: int  # steps per early-stop look of the measuring loop (FRAMES_PER_LOOK frames)
+    rotate_max_chunks: int  # looks in the measured window
     shell_radius: float = 0.0  # m, the smooth wall: the drum radius, or behind the lining beads
     lining_diameter: float = 0.0  # m, 0: no lining
     lining_ring: float = 0.0  # m, radius of the lining beads' centres
@@ -125,15 +131,36 @@ class TumblerPlan:
     #: m, half the distance between the flat end plates: half the length, or behind the plates'
     #: beads when they are lined
     plate_half: float = 0.0
+    #: passes of the spin-up and measuring loops per look: FRAMES_PER_LOOK (a frame each) where a
+    #: look lasts over LOOK_SPLIT_FACTOR restart intervals, so that checkpoints can keep them; else 1
+    look_passes: int = 1
+
+    @property
+    def rotate_pass(self) -> int:
+        """Steps per pass of the spin-up and measuring loops (a look, or one frame of it)."""
+        return self.rotate_chunk // max(1, self.look_passes)
+
+    @property
+    def rotate_max_passes(self) -> int:
+        """Passes of the measuring loop in the measured window."""
+        return self.rotate_max_chunks * max(1, self.look_passes)
 
 
 def spinup_split(plan: Any) -> tuple[int, int]:
-    """Pure: the drum's spin-up as (full rotate chunks, remaining steps), so that a run with
-    checkpoints can write them during the spin-up too, at the measuring loop's cadence."""
+    """Pure: the drum's spin-up as (full passes of the measuring loop, remaining steps), so that
+    a run with checkpoints can write them during the spin-up too, at the measuring loop's cadence."""
     tp = plan.kind
-    if not tp.rotate_chunk:
+    if not tp.rotate_pass:
         return 0, tp.spinup_steps
-    return tp.spinup_steps // tp.rotate_chunk, tp.spinup_steps % tp.rotate_chunk
+    return tp.spinup_steps // tp.rotate_pass, tp.spinup_steps % tp.rotate_pass
+
+
+def look_passes(look_s: float, restart_interval: float | None) -> int:
+    """Pure: passes of the drum's loops per early-stop look lasting ``look_s`` [s]: one a frame
+    where the look is over LOOK_SPLIT_FACTOR restart intervals [s] (None: no checkpoints), else 1."""
+    if restart_interval is None or look_s <= LOOK_SPLIT_FACTOR * restart_interval:
+        return 1
+    return FRAMES_PER_LOOK
 
 
 class TumblerKind(Kind):
@@ -183,16 +210,17 @@ class TumblerKind(Kind):
         box = (-shell - margin, shell + margin, ylo, yhi, -shell - margin, shell + margin)
         dump_every = steps(period / run.frames_per_turn, c.dt) if run.frames_per_turn else c.dump_every
         spin_s, dur_s = run.seconds(period)
-        rot_chunk = dump_every * 5  # early-stop checks every 5 frames
+        rot_chunk = dump_every * FRAMES_PER_LOOK
         rot_chunks = max(1, int(math.ceil(steps(dur_s, c.dt) / rot_chunk)))
+        passes = look_passes(rot_chunk * c.dt, scene.run.restart_interval)
         v_exp = max(omega * geo.radius, math.sqrt(c.g * c.d_max)) * 3  # wall speed, avalanches a few times faster
         tp = TumblerPlan(omega=omega, period=period, froude=physics.froude_number(omega, geo.radius, c.g),
                          spinup_steps=steps(spin_s, c.dt) if spin_s > 0 else 0,
                          rotate_steps=rot_chunk * rot_chunks, rotate_chunk=rot_chunk, rotate_max_chunks=rot_chunks,
                          shell_radius=shell, lining_diameter=lining[2] if lining else 0.0,
                          lining_ring=lining[1] if lining else 0.0, lining_count=len(lining[0]) if lining else 0,
-                         plate_half=plate_half)
-        return tp, Setup(box=box, periodic_axis=periodic, v_expected=v_exp, measure_chunk=rot_chunk,
+                         plate_half=plate_half, look_passes=passes)
+        return tp, Setup(box=box, periodic_axis=periodic, v_expected=v_exp, measure_chunk=tp.rotate_pass,
                          dump_every=dump_every)
 
     def _lining(self, scene: Any) -> tuple[Any, float, float] | None:
@@ -260,8 +288,9 @@ class TumblerKind(Kind):
             "spinup_chunks": spin_chunks,
             "spinup_rem": spin_rem,
             "rotate_steps": tp.rotate_steps,
-            "rotate_chunk": tp.rotate_chunk,
-            "rotate_max_chunks": tp.rotate_max_chunks,
+            "rotate_pass": tp.rotate_pass,
+            "rotate_max_passes": tp.rotate_max_passes,
+            "look_passes": tp.look_passes,
             "early_stop": scene.run.rotate.target_stderr_deg is not None,
             # region walls (LAMMPS: the flat plates, behind their beads when lined) and engines
             # that place centres (create_atoms)
@@ -319,18 +348,30 @@ class TumblerKind(Kind):
             return None
         return _DrumWatch(scene, plan, run_dir)
 
+    def earlier_plans(self, scene: Any, plan: Any) -> list[Any]:
+        """Before looks were split into frames (2026-12-20), every pass was a whole look."""
+        tp = plan.kind
+        if tp.look_passes == 1:
+            return []
+        whole = dataclasses.replace(tp, look_passes=1)
+        return [dataclasses.replace(plan, kind=whole,
+                                    checkpoint_every=every(scene.run.restart_interval, whole.rotate_pass * plan.dt))]
+
     def resume_context(self, scene: Any, plan: Any, ck: Any) -> dict[str, Any]:
         """A drum checkpointed in its spin-up runs the spin-up chunks left, then measures as
         usual; LAMMPS turns its drum by omega (time - t_start), t_start from a MARK."""
         tp, lammps = plan.kind, scene.engine == "lammps"
+        # the loops go on counting from the pass after the checkpoint's, so that looks and
+        # checkpoints fall where they would have in an uninterrupted run
         if ck.label == "measure":
             m0 = int(ck.marks["measure_start"])
-            done = (ck.step - m0) // tp.rotate_chunk
-            ctx: dict[str, Any] = {"phase": "measure", "measure_start": m0,
-                                   "chunks_left": max(1, tp.rotate_max_chunks - done)}
+            done = (ck.step - m0) // tp.rotate_pass
+            last = tp.rotate_max_passes
+            ctx: dict[str, Any] = {"phase": "measure", "measure_start": m0, "first": min(done + 1, last),
+                                   "last": last}
         elif ck.label == "spinup":
-            done = (ck.step - int(ck.marks["spinup_start"])) // tp.rotate_chunk
-            ctx = {"phase": "spinup", "chunks_left": max(0, spinup_split(plan)[0] - done)}
+            done = (ck.step - int(ck.marks["spinup_start"])) // tp.rotate_pass
+            ctx = {"phase": "spinup", "first": done + 1, "last": spinup_split(plan)[0]}
         else:
             return {"phase": "settled"}
         if lammps:

@@ -45,8 +45,15 @@ def deck_change(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], str
     deck = run_dir / scene.engine_spec.deck_name
     if not deck.exists():
         return plan, meshes, "it has no deck"
-    old, new = deck.read_text(), render_deck(scene, deck_context(scene, plan, names))
-    return plan, meshes, None if old == new else text_change(old, new)
+    old = deck.read_text()
+    change = None
+    for i, candidate in enumerate([plan, *scene.kind.earlier_plans(scene, plan)]):
+        new = render_deck(scene, deck_context(scene, candidate, names))
+        differs = None if old == new else text_change(old, new)
+        if differs is None:
+            return candidate, meshes, None
+        change = change if i else differs  # today's difference is the one worth naming
+    return plan, meshes, change
 
 
 def record_engine(scene: Scene, run_dir: Path, er: EngineRun, early_stop: Any, started: float) -> None:
