@@ -377,3 +377,5 @@ def test_drum_setup_label_names_what_tells_two_drums_apart():
     assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i, dt = 20% t_R"
     scene["run"] = {"timestep": 5e-6}
     assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i, dt = 5 us"
+    scene["geometry"]["end_lining"] = "beads"
+    assert setup_label(scene).startswith("plates lined with beads, L = 5 d, lined")

@@ -63,7 +63,8 @@ def setup_label(scene: dict[str, Any]) -> str:
     """What, besides g and Fr, tells one drum from another: its ends, lining, length, rolling."""
     geo, mat = scene.get("geometry") or {}, scene.get("material") or {}
     ends = str(geo.get("end_walls") or "rough")
-    parts = [ends if ends == "periodic" else f"{ends} plates"]
+    parts = [ends if ends == "periodic" else "plates lined with beads" if geo.get("end_lining") == "beads"
+             else f"{ends} plates"]
     d = mean_diameter(scene)
     if geo.get("length") and d:
         parts.append(f"L = {float(geo['length']) / d:.3g} d")
