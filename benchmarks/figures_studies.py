@@ -383,6 +383,8 @@ for _args in (
         ("pile-lift-table", "pile-lift", "Static angle", "The heap at slower lifts of the cylinder (5 and 2.5 mm/s)."),
         ("drum-plates-table", "drum-plates", "Dynamic angle",
          "The 5 d reference drum with its plates at Chrono's combined friction (0.16), and at the first author's time step."),
+        ("drum-endlining-table", "drum-endlining", "Dynamic angle",
+         "The reference drum with its end plates lined with beads, as its curved wall is (5 d and 20 mm)."),
         ("drum-rolling-table", "drum-rolling", "Dynamic angle",
          "The reference drum on LAMMPS with the reference code's rolling torque (kinematics and walls; 5 d and 20 mm)."),
         ("drum-prediction-table", "drum-prediction-calibrated-pile-mu-s", "Dynamic angle",

@@ -250,6 +250,16 @@ def test_sweep_directory_with_a_missing_point(tiny_runs, tmp_path):
     assert rep.studies[0].runs[0]["overrides"] == "geometry.orifice_diameter = 0.008"
 
 
+def test_a_sweep_started_with_an_absolute_out_is_reported_with_the_report_s_paths(tiny_runs, tmp_path,
+                                                                                     monkeypatch):
+    # results files are committed: a run is named 'out/...' as the report was asked, not '/home/...'
+    _mini_sweep(tiny_runs, tmp_path, {"0000": "{out}/{done}"})
+    monkeypatch.chdir(tmp_path)
+    inputs = collect.collect([Path("out/sweeps/mini-0000")])
+    [rec] = inputs.studies["mini"]
+    assert rec.run_dir == Path("out") / tiny_runs["hopper"].run_dir.name
+
+
 def test_a_point_whose_run_is_not_here_is_taken_as_its_results_file_recorded_it(tiny_runs, tmp_path):
     # a report made on another machine (or a fresh clone) keeps the finished runs it cannot see
     sweep_dir, done, points = _mini_sweep(tiny_runs, tmp_path, {"0000": "{out}/{done}"})

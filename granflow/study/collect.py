@@ -136,7 +136,10 @@ def _sweep_runs(sweep_dir: Path) -> tuple[str, list[tuple[Path, dict[str, Any], 
     runs = []
     for tag, p in sorted(index.get("points", {}).items()):
         recorded = Path(p["run_dir"])
-        rd = recorded if recorded.is_absolute() and recorded.is_dir() else out_root / recorded.name
+        # the run beside the sweep folder first, so that a report made with '--runs runs' names
+        # its runs as 'runs/...' whatever path the sweep was started with
+        beside = out_root / recorded.name
+        rd = recorded if not beside.is_dir() and recorded.is_absolute() and recorded.is_dir() else beside
         runs.append((rd, p.get("overrides") or {}, tag))
     return str(index.get("sweep", sweep_dir.name)), runs
 
