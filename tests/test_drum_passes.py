@@ -1,7 +1,7 @@
 """A slow drum's early-stop look (five frames) can last far longer than run.restart_interval;
 its spin-up and measuring loops then run a frame a pass, so that checkpoints keep the
 interval, while the looks stay every five frames. A run an earlier granflow left interrupted,
-with whole looks a pass, still resumes under the plan it was drawn from."""
+with whole looks a pass, still resumes (at a look), and goes on a frame a pass."""
 
 from __future__ import annotations
 
@@ -54,7 +54,7 @@ def test_a_look_is_split_into_frames_only_where_it_outlasts_the_restart_interval
     assert 'if "${gf_stop} > 0 && ${look_due} > 0" then "jump SELF rotate_done"' in deck
 
 
-def test_a_deck_drawn_with_whole_looks_resumes_under_that_plan(tmp_path):
+def test_a_deck_drawn_with_whole_looks_is_resumed_a_frame_a_pass(tmp_path):
     scene = scene_from_dict(drum())
     plan = make_plan(scene)
     (earlier,) = scene.kind.earlier_plans(scene, plan)
@@ -63,7 +63,7 @@ def test_a_deck_drawn_with_whole_looks_resumes_under_that_plan(tmp_path):
     names = mesh_names(rendered.meshes)
     rendered.deck.write_text(render_deck(scene, deck_context(scene, earlier, names)))
     found, _, change = deck_change(scene, tmp_path)
-    assert change is None and found == earlier
+    assert change is None and found == plan  # it goes on a frame a pass
     # a deck neither plan draws is not resumed; the difference named is today's deck's
     odd = f"run {earlier.kind.rotate_pass + 1} post no"
     rendered.deck.write_text(rendered.deck.read_text().replace(f"run {earlier.kind.rotate_pass} post no", odd))
@@ -127,3 +127,35 @@ def test_lammps_killed_inside_a_look_resumes_bit_for_bit(tmp_path):
     assert sorted(p.name for p in (d / "dump").glob("frame.*.dump")) == frames
     assert all((d / "dump" / n).read_bytes() == (ref.run_dir / "dump" / n).read_bytes() for n in frames)
     assert r.results["angle_deg"] == ref.results["angle_deg"]
+
+
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.liggghts
+def test_a_run_drawn_with_whole_looks_and_killed_goes_on_a_frame_a_pass(tmp_path):
+    # the deck an earlier granflow drew (a look a pass), killed after its first look's checkpoint
+    data = drum()
+    scene = scene_from_dict(data)
+    plan = make_plan(scene)
+    (earlier,) = scene.kind.earlier_plans(scene, plan)
+    d = run_dir_for(scene, tmp_path)
+    rendered = render(scene, d)
+    rendered.deck.write_text(render_deck(scene, deck_context(scene, earlier, mesh_names(rendered.meshes))))
+
+    def watch(state):
+        if any(label == "measure" for label, *_ in state.restarts):
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        scene.engine_spec.run_deck(rendered.deck, d, progress=False, watch=watch)
+    r = run_scene(scene, tmp_path, progress=False)
+    (ck,) = r.manifest["resumed_from"]
+    m0 = next(int(ln.split()[3]) for ln in (d / "log.part001.liggghts").read_text().splitlines()
+              if ln.startswith("GRANFLOW MARK measure_start"))
+    assert ck["phase"] == "measure" and ck["step"] - m0 == plan.kind.rotate_chunk  # after the first look
+    deck = (d / ck["deck"]).read_text()
+    assert f"variable rot_i loop {FRAMES_PER_LOOK + 1} {plan.kind.rotate_max_passes}" in deck
+    assert f"run {plan.kind.rotate_pass} post no" in deck
+    assert r.results["frames"] == plan.kind.rotate_max_passes

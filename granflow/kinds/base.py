@@ -202,9 +202,9 @@ class Kind(ABC):
         return None
 
     def earlier_plans(self, scene: Any, plan: Any) -> list[Any]:
-        """Plans an earlier granflow drew this scene's deck from where today's differs, so
-        that a run it left interrupted still resumes: the run goes on under the plan whose
-        deck its own deck is ([] where nothing changed)."""
+        """Plans an earlier granflow drew this scene's deck from, where today's draws another
+        deck for the same computation (the loops split otherwise), so that a run it left
+        interrupted resumes, under today's plan ([] where nothing changed)."""
         return []
 
     @abstractmethod

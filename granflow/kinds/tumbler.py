@@ -349,7 +349,8 @@ class TumblerKind(Kind):
         return _DrumWatch(scene, plan, run_dir)
 
     def earlier_plans(self, scene: Any, plan: Any) -> list[Any]:
-        """Before looks were split into frames (2026-12-20), every pass was a whole look."""
+        """Before looks were split into frames (2026-12-20), every pass was a whole look: a run
+        drawn so, interrupted, resumes at a look and goes on a frame a pass."""
         tp = plan.kind
         if tp.look_passes == 1:
             return []

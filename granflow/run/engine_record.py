@@ -38,7 +38,8 @@ def mark_failed(run_dir: Path, e: BaseException, started: float) -> None:
 
 def deck_change(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], str | None]:
     """(plan, meshes in the run directory, None or how its deck differs in what it computes
-    from the deck this scene renders today; see :func:`granflow.run.resume.deck_change`)."""
+    from the deck this scene renders today, or from one an earlier granflow drew for it
+    (:meth:`granflow.kinds.base.Kind.earlier_plans`); see :func:`granflow.run.resume.deck_change`)."""
     plan = make_plan(scene)
     meshes = {p.stem: p for p in (run_dir / rundir.MESH_DIR).glob("*.stl")}
     names = {k: f"{rundir.MESH_DIR}/{p.name}" for k, p in meshes.items()}
@@ -47,11 +48,13 @@ def deck_change(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], str
         return plan, meshes, "it has no deck"
     old = deck.read_text()
     change = None
+    # a deck an earlier granflow drew from one of the kind's earlier plans is this scene's too,
+    # and today's plan continues it (they differ only in how the loops are split)
     for i, candidate in enumerate([plan, *scene.kind.earlier_plans(scene, plan)]):
         new = render_deck(scene, deck_context(scene, candidate, names))
         differs = None if old == new else text_change(old, new)
         if differs is None:
-            return candidate, meshes, None
+            return plan, meshes, None
         change = change if i else differs  # today's difference is the one worth naming
     return plan, meshes, change
 
