@@ -149,6 +149,8 @@ def test_a_base_file_beside_the_sweep_file_is_accepted(tmp_path: Path, capsys: p
     rc = main(["sweep", str(f), "--out", str(tmp_path / "runs"), "--dry-run"])
     out = capsys.readouterr().out
     assert rc == 0 and "2 points, 2 to run" in out
+    # what each point will cost is said before anything runs (no finished run here to time it by)
+    assert out.count("particle-steps (no finished liggghts run to time it by)") == 2
 
 
 def test_a_scene_warning_shared_by_the_points_is_shown_once(tmp_path: Path, capsys: pytest.CaptureFixture[str],

@@ -29,6 +29,7 @@ def load(args: argparse.Namespace):
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    from granflow.run.cost import describe
     from granflow.scene.plan import make_plan
 
     scene = load(args)
@@ -36,6 +37,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     print(f"{args.scene}: OK  {scene.geometry.kind} on {scene.engine}, scene {scene.scene_id()}, "
           f"{plan.n_particles} particles, dt = {plan.dt:.3g} s ({plan.timestep_fraction:.0%} of the "
           f"Rayleigh time {plan.dt_rayleigh:.3g} s)")
+    print(f"  {describe(scene, plan, Path(args.runs))}")
     return 0
 
 
@@ -183,7 +185,10 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                              "chosen by make bench-stiff; see benchmarks/results/tradeoff_stiff.md)")
         return sp
 
-    sp = scene_cmd("check", "validate a scene and print its derived numbers (nothing is run)")
+    sp = scene_cmd("check", "validate a scene and print its derived numbers and what it will cost (nothing is run)")
+    sp.add_argument("--runs", default="runs", metavar="DIR",
+                    help="finished runs whose engine CPU time gives this machine's rate for the cost "
+                         "estimate (default: runs)")
     sp.set_defaults(func=cmd_check)
 
     sp = scene_cmd("render", "write the deck and meshes of a scene into a folder without running it")

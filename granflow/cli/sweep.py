@@ -56,6 +56,27 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     return p
 
 
+def print_costs(todo: list, runs_root: Path) -> None:
+    """Each point's measuring work and core hours at this machine's measured rate, and the sum."""
+    from granflow.run.cost import core_hours, measured_rate, work
+    from granflow.scene.plan import make_plan
+
+    total, known = 0.0, True
+    for p in todo:
+        plan = make_plan(p.scene)
+        rate = measured_rate(runs_root, p.scene.engine, p.scene.geometry.kind)
+        ps = work(plan.n_particles, p.scene.kind.measure_steps(plan))
+        if rate is None:
+            known = False
+            print(f"  point {p.tag}: {ps:.3g} particle-steps (no finished {p.scene.engine} run to time it by)")
+        else:
+            total += core_hours(ps, rate)
+            print(f"  point {p.tag}: {ps:.3g} particle-steps, about {core_hours(ps, rate):.2g} core-hours")
+    if known:
+        print(f"  about {total:.2g} core-hours in all, the fills and settles on top (rates measured on the "
+              f"finished runs in {runs_root}; `granflow check --runs` gives one scene's)")
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``granflow sweep``: expand, run what is missing, collect; 0 iff every point is done."""
     from granflow.sweep import local, slurm
@@ -75,6 +96,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         prune(sweep, dry_run=args.dry_run)
     todo = sweep.todo()
     print(f"sweep {spec.name}: {len(sweep.points)} points, {len(todo)} to run -> {sweep.dir}", flush=True)
+    if args.dry_run and todo:
+        print_costs(todo, sweep.out_root)
     if args.executor == "local":
         if args.dry_run:
             for p in todo:
