@@ -58,20 +58,22 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
 
 def print_costs(todo: list, runs_root: Path) -> None:
     """Each point's measuring work and core hours at this machine's measured rate, and the sum."""
-    from granflow.run.cost import core_hours, measured_rate, work
+    from granflow.run.cost import Rate, estimate, measured_rate
     from granflow.scene.plan import make_plan
 
+    rates: dict[tuple[str, str], Rate | None] = {}  # each (engine, kind) read from the runs once
     total, known = 0.0, True
     for p in todo:
-        plan = make_plan(p.scene)
-        rate = measured_rate(runs_root, p.scene.engine, p.scene.geometry.kind)
-        ps = work(plan.n_particles, p.scene.kind.measure_steps(plan))
-        if rate is None:
+        key = (p.scene.engine, p.scene.geometry.kind)
+        if key not in rates:
+            rates[key] = measured_rate(runs_root, *key)
+        ps, hours = estimate(p.scene, make_plan(p.scene), rates[key])
+        if hours is None:
             known = False
             print(f"  point {p.tag}: {ps:.3g} particle-steps (no finished {p.scene.engine} run to time it by)")
         else:
-            total += core_hours(ps, rate)
-            print(f"  point {p.tag}: {ps:.3g} particle-steps, about {core_hours(ps, rate):.2g} core-hours")
+            total += hours
+            print(f"  point {p.tag}: {ps:.3g} particle-steps, about {hours:.2g} core-hours")
     if known:
         print(f"  about {total:.2g} core-hours in all, the fills and settles on top (rates measured on the "
               f"finished runs in {runs_root}; `granflow check --runs` gives one scene's)")

@@ -359,7 +359,7 @@ class TumblerKind(Kind):
                                     checkpoint_every=every(scene.run.restart_interval, whole.rotate_pass * plan.dt))]
 
     def resume_context(self, scene: Any, plan: Any, ck: Any) -> dict[str, Any]:
-        """A drum checkpointed in its spin-up runs the spin-up chunks left, then measures as
+        """A drum checkpointed in its spin-up runs the spin-up passes left, then measures as
         usual; LAMMPS turns its drum by omega (time - t_start), t_start from a MARK."""
         tp, lammps = plan.kind, scene.engine == "lammps"
         # the loops go on counting from the pass after the checkpoint's, so that looks and

@@ -58,17 +58,22 @@ def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate
     return Rate(statistics.median(chosen), len(chosen), kind if kind in rates else None) if chosen else None
 
 
+def estimate(scene: Any, plan: Any, rate: Rate | None) -> tuple[float, float | None]:
+    """Pure: (particle-steps of the scene's measuring phases, their core hours at ``rate`` or None)."""
+    ps = work(plan.n_particles, scene.kind.measure_steps(plan))
+    return ps, None if rate is None else core_hours(ps, rate)
+
+
 def describe(scene: Any, plan: Any, runs_root: Path, rate: Rate | None = None) -> str:
     """One line: the measuring phases' particle-steps and, where ``runs_root`` holds finished
     runs of the scene's engine (or ``rate`` is given), their core hours."""
-    steps = scene.kind.measure_steps(plan)
-    ps = work(plan.n_particles, steps)
-    phases = " and ".join(scene.kind.measuring)
-    line = (f"work: {plan.n_particles} particles x up to {steps} steps ({phases}) = {ps:.3g} particle-steps, "
-            "the fill and settle on top")
     rate = rate or measured_rate(runs_root, scene.engine, scene.geometry.kind)
-    if rate is None:
+    ps, hours = estimate(scene, plan, rate)
+    phases = " and ".join(scene.kind.measuring)
+    line = (f"work: {plan.n_particles} particles x up to {scene.kind.measure_steps(plan)} steps ({phases}) = "
+            f"{ps:.3g} particle-steps, the fill and settle on top")
+    if rate is None or hours is None:
         return line + f"; no finished {scene.engine} run in {runs_root} to measure this machine's rate from"
     which = f"{scene.engine} {rate.kind}" if rate.kind else scene.engine
-    return (line + f"; about {core_hours(ps, rate):.2g} core-hours at {rate.per_core_s:.3g} particle-steps "
+    return (line + f"; about {hours:.2g} core-hours at {rate.per_core_s:.3g} particle-steps "
             f"per core-second (the median of {rate.runs} finished {which} run(s) in {runs_root})")
