@@ -47,16 +47,17 @@ def deck_change(scene: Scene, run_dir: Path) -> tuple[Plan, dict[str, Path], str
     if not deck.exists():
         return plan, meshes, "it has no deck"
     old = deck.read_text()
-    change = None
+
+    def change_from(p: Plan) -> str | None:
+        new = render_deck(scene, deck_context(scene, p, names))
+        return None if old == new else text_change(old, new)
+
+    today = change_from(plan)
     # a deck an earlier granflow drew from one of the kind's earlier plans is this scene's too,
     # and today's plan continues it (they differ only in how the loops are split)
-    for i, candidate in enumerate([plan, *scene.kind.earlier_plans(scene, plan)]):
-        new = render_deck(scene, deck_context(scene, candidate, names))
-        differs = None if old == new else text_change(old, new)
-        if differs is None:
-            return plan, meshes, None
-        change = change if i else differs  # today's difference is the one worth naming
-    return plan, meshes, change
+    if today is not None and any(change_from(p) is None for p in scene.kind.earlier_plans(scene, plan)):
+        return plan, meshes, None
+    return plan, meshes, today
 
 
 def record_engine(scene: Scene, run_dir: Path, er: EngineRun, early_stop: Any, started: float) -> None:

@@ -45,6 +45,15 @@ def run_dir_name(kind: str, scene_id: str) -> str:
     return f"{kind}-{scene_id}"
 
 
+def found_under(root: Path, recorded: str | Path) -> Path:
+    """A run directory recorded elsewhere (a sweep's or a calibration's list, perhaps by an
+    absolute path), as found under ``root`` by its content-addressed name where it is there,
+    so that it is named the way ``root`` was given; else as recorded."""
+    recorded = Path(recorded)
+    here = Path(root) / recorded.name
+    return here if here.is_dir() or not recorded.is_dir() else recorded
+
+
 def read_manifest(run_dir: Path) -> dict[str, Any] | None:
     p = Path(run_dir) / MANIFEST
     if not p.exists():

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from granflow.calibrate.search import REACH_Z, shortfall
+from granflow.run import rundir
 
 from .model import Check, Figure, Study, Table, fmt_num, status_of
 
@@ -24,8 +25,8 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
         rows.append([str(e["index"]), *[fmt_num(x, ".4g") for x in e["x"]], *vals, str(e["seed"]),
                      e.get("failed") or ""])
         for d in e.get("run_dirs", []):
-            beside = here.parent.parent / Path(d).name  # <runs>/calibrations/<name>: named as the report's runs are
-            st.runs.append({"run": Path(d).name, "run_dir": str(beside) if beside.is_dir() else d, "overrides": ", ".join(
+            found = rundir.found_under(here.parent.parent, d)  # here: <runs>/calibrations/<name>
+            st.runs.append({"run": Path(d).name, "run_dir": str(found), "overrides": ", ".join(
                 f"{k} = {fmt_num(x, '.4g')}" for k, x in zip(params, e["x"])) + f", run.seed = {e['seed']}",
                 "engine": "", "wall_time": "", "steps": "", "granflow": ""})
     st.tables.append(Table(f"Evaluations ({rec['optimiser']}; {rec.get('stopped', '')})",

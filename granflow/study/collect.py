@@ -135,12 +135,7 @@ def _sweep_runs(sweep_dir: Path) -> tuple[str, list[tuple[Path, dict[str, Any], 
     out_root = sweep_dir.parent.parent  # <out>/sweeps/<name>-<hash>
     runs = []
     for tag, p in sorted(index.get("points", {}).items()):
-        recorded = Path(p["run_dir"])
-        # the run beside the sweep folder first, so that a report made with '--runs runs' names
-        # its runs as 'runs/...' whatever path the sweep was started with
-        beside = out_root / recorded.name
-        rd = recorded if not beside.is_dir() and recorded.is_absolute() and recorded.is_dir() else beside
-        runs.append((rd, p.get("overrides") or {}, tag))
+        runs.append((rundir.found_under(out_root, p["run_dir"]), p.get("overrides") or {}, tag))
     return str(index.get("sweep", sweep_dir.name)), runs
 
 
