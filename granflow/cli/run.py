@@ -52,11 +52,18 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from granflow.core.processes import process_age_s
-    from granflow.run.pipeline import run_scene
+    from granflow.run import rundir
+    from granflow.run.pipeline import run_dir_for, run_scene
     from granflow.run.results import headline
 
     scene = load(args)
-    res = run_scene(scene, Path(args.out), np=args.np, progress=not args.quiet and sys.stderr.isatty(),
+    progress = not args.quiet and sys.stderr.isatty()
+    if progress and not rundir.is_complete(run_dir_for(scene, Path(args.out))):
+        from granflow.run.cost import describe
+        from granflow.scene.plan import make_plan
+
+        print(f"granflow: {describe(scene, make_plan(scene), Path(args.out))}", file=sys.stderr)
+    res = run_scene(scene, Path(args.out), np=args.np, progress=progress,
                     timeout=args.time_limit, startup_s=process_age_s())
     if args.json:
         print(json.dumps({"run_dir": str(res.run_dir), "reused": res.reused, "results": res.results}, indent=2))
@@ -199,7 +206,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     sp.epilog = ("An interrupted run (Ctrl-C, SIGTERM, a killed engine or a killed granflow) has no manifest and "
                  "is resumed by the same command from its last checkpoint (run.restart_interval of simulated "
                  "time); a run whose engine finished but whose analysis failed is analysed again without it. "
-                 "On Linux the engine never outlives granflow; a second process on the same scene is refused.")
+                 "On Linux the engine never outlives granflow; a second process on the same scene is refused. "
+                 "On a terminal it first says what the run will cost, as granflow check does.")
     sp.add_argument("--out", default="runs", help="folder holding run directories (default: runs)")
     sp.add_argument("--np", type=int, default=1, help="MPI ranks for the engine (default 1)")
     sp.add_argument("--time-limit", type=float, default=None, metavar="S",
