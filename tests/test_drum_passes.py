@@ -26,6 +26,12 @@ from test_faults import start_run, wait_for_line
 SCENES = Path(__file__).resolve().parent / "scenes"
 
 
+def measure_start(log: Path) -> int:
+    """The step the killed attempt's measuring began at (its log's MARK)."""
+    return next(int(ln.split()[3]) for ln in log.read_text().splitlines()
+                if ln.startswith("GRANFLOW MARK measure_start"))
+
+
 def drum(engine: str = "liggghts", restart: float = 0.05, **rotate) -> dict:
     """The tiny drum (frames every 0.05 s, so a look is 0.25 s) with checkpoints every ``restart`` s."""
     d = copy.deepcopy(load_yaml(SCENES / "tiny_tumbler.yaml"))
@@ -85,8 +91,7 @@ def test_liggghts_killed_inside_a_look_resumes_there_and_still_stops_on_a_look(t
     r = run_scene(scene_from_dict(data), out, progress=False)
     plan = make_plan(scene_from_dict(data))
     (ck,) = json.loads((d / "resumed.json").read_text())
-    m0 = next(int(ln.split()[3]) for ln in (d / "log.part001.liggghts").read_text().splitlines()
-              if ln.startswith("GRANFLOW MARK measure_start"))
+    m0 = measure_start(d / "log.part001.liggghts")
     done = (ck["step"] - m0) // plan.kind.rotate_pass
     assert ck["phase"] == "measure" and done % FRAMES_PER_LOOK != 0  # killed inside a look
     assert f"variable rot_i loop {done + 1} {plan.kind.rotate_max_passes}" in (d / ck["deck"]).read_text()
@@ -119,8 +124,7 @@ def test_lammps_killed_inside_a_look_resumes_bit_for_bit(tmp_path):
     r = run_scene(scene_from_dict(data), out, progress=False)
     (ck,) = r.manifest["resumed_from"]
     plan = make_plan(scene_from_dict(data))
-    m0 = next(int(ln.split()[3]) for ln in (d / "log.part001.lammps").read_text().splitlines()
-              if ln.startswith("GRANFLOW MARK measure_start"))
+    m0 = measure_start(d / "log.part001.lammps")
     assert ck["phase"] == "measure" and ((ck["step"] - m0) // plan.kind.rotate_pass) % FRAMES_PER_LOOK != 0
     frames = sorted(p.name for p in (ref.run_dir / "dump").glob("frame.*.dump"))
     assert len(frames) == plan.kind.rotate_max_passes
@@ -152,8 +156,7 @@ def test_a_run_drawn_with_whole_looks_and_killed_goes_on_a_frame_a_pass(tmp_path
         scene.engine_spec.run_deck(rendered.deck, d, progress=False, watch=watch)
     r = run_scene(scene, tmp_path, progress=False)
     (ck,) = r.manifest["resumed_from"]
-    m0 = next(int(ln.split()[3]) for ln in (d / "log.part001.liggghts").read_text().splitlines()
-              if ln.startswith("GRANFLOW MARK measure_start"))
+    m0 = measure_start(d / "log.part001.liggghts")
     assert ck["phase"] == "measure" and ck["step"] - m0 == plan.kind.rotate_chunk  # after the first look
     deck = (d / ck["deck"]).read_text()
     assert f"variable rot_i loop {FRAMES_PER_LOOK + 1} {plan.kind.rotate_max_passes}" in deck

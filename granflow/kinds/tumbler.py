@@ -269,7 +269,7 @@ class TumblerKind(Kind):
         geo, tp, d = scene.geometry, plan.kind, scene.particles.d_max
         half = geo.length / 2
         ins_half = half if plan.periodic_axis else half - 0.03 * d
-        spin_chunks, spin_rem = spinup_split(plan)
+        spin_passes, spin_rem = spinup_split(plan)
         cy = half if plan.periodic_axis else half - 0.03 * d - d / 2
         centre_r = geo.radius - 0.03 * d - d / 2
         return {
@@ -285,7 +285,7 @@ class TumblerKind(Kind):
             "period": tp.period,
             "froude": tp.froude,
             "spinup_steps": tp.spinup_steps,
-            "spinup_chunks": spin_chunks,
+            "spinup_passes": spin_passes,
             "spinup_rem": spin_rem,
             "rotate_steps": tp.rotate_steps,
             "rotate_pass": tp.rotate_pass,
