@@ -206,3 +206,40 @@ def test_calibration_runs_resumes_and_never_repeats_a_run(tmp_path, interrupting
     assert not any(n.startswith("blind prediction with") for n in st.notes)
     ok = calibration_study(folder(cal, out), rec)
     assert [c.status for c in ok.checks if "reached" in c.name] == ["pass"]
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--at", "0.05"], "use it with --predict"),
+    (["--predict", "--at", "0.05", "0.1"], "has 1 parameter(s) (material.rolling_friction), got 2 value(s)"),
+    (["--predict", "--at", "0.3"], "material.rolling_friction = 0.3 is outside its bounds [0, 0.2]"),
+])
+def test_predicting_at_given_values_refuses_what_it_cannot_do(tmp_path, capsys, argv, msg):
+    (tmp_path / "predict.yaml").write_text(yaml.safe_dump({"name": "p", "base": "drum.yaml", "points": [{}]}))
+    path = write_cal(tmp_path, predict=["predict.yaml"])
+    assert main(["calibrate", str(path), "--out", str(tmp_path / "runs"), *argv]) == 1
+    err = capsys.readouterr().err
+    assert msg in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.liggghts
+def test_a_prediction_at_a_given_value_runs_only_the_points_no_results_file_holds(tmp_path, capsys):
+    """A fresh clone: the calibrated value is in a report, one prediction point in a results file;
+    --at with --skip-recorded runs the other point, no search."""
+    from granflow.calibrate.predict import predict
+
+    (tmp_path / "predict.yaml").write_text(yaml.safe_dump(
+        {"name": "tiny-prediction", "base": "drum.yaml", "points": [{"run.seed": 7}, {"run.seed": 8}]}))
+    cal = load_calibration(write_cal(tmp_path, predict=["predict.yaml"]))
+    out, results = tmp_path / "runs", tmp_path / "results"
+    names: list[str] = []
+    predict(cal, [0.05], tmp_path / "look", lambda sweep, todo: names.extend(p.run_dir.name for p in todo))
+    assert len(names) == 2
+    results.mkdir()
+    (results / "tiny-prediction.json").write_text(json.dumps(
+        {"runs": [{"run": names[0], "results": {"angle_deg": 30.0}, "scene": {}}]}))
+    assert main(["calibrate", str(cal.source), "--out", str(out), "--predict", "--at", "0.05",
+                 "--skip-recorded", "--results", str(results), "--jobs", "1"]) == 0
+    assert "(given with --at; no search run)" in capsys.readouterr().out
+    assert not (out / names[0]).exists() and (out / names[1] / "manifest.json").is_file()
+    assert not (out / "calibrations").exists()  # no evaluation was run

@@ -1,5 +1,5 @@
 """What a run will cost, said before it starts: particle-steps from the plan, core hours at
-the rate this machine's finished runs reached."""
+the rate this machine's finished runs reached, or the runs the results files recorded."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from granflow.run.cost import MIN_WORK, Rate, core_hours, describe, measured_rate, work
+from granflow.run.cost import MIN_WORK, Rate, core_hours, describe, measured_rate, rate_for, recorded_rate, work
 from granflow.scene.loading import load_scene
 from granflow.scene.plan import make_plan
 
@@ -44,10 +44,47 @@ def test_the_rate_is_the_median_of_the_finished_heavy_one_rank_runs_of_the_engin
     (tmp_path / "broken").mkdir()
     (tmp_path / "broken" / "manifest.json").write_text("{")
     assert work(100, 1000) < MIN_WORK
-    assert measured_rate(tmp_path, "liggghts", "tumbler") == Rate(2e6, 3, "tumbler")
-    assert measured_rate(tmp_path, "liggghts", "pile") == Rate(3e6, 4, None)  # no pile run: every kind
-    assert measured_rate(tmp_path, "lammps", "tumbler") == Rate(1e9, 1, "tumbler")
+    assert figures(measured_rate(tmp_path, "liggghts", "tumbler")) == (2e6, 3, "tumbler")
+    assert figures(measured_rate(tmp_path, "liggghts", "pile")) == (3e6, 4, None)  # no pile run: every kind
+    assert figures(measured_rate(tmp_path, "lammps", "tumbler")) == (1e9, 1, "tumbler")
     assert measured_rate(tmp_path / "none", "liggghts") is None
+    assert measured_rate(tmp_path, "liggghts", "tumbler").source == f"finished liggghts tumbler run(s) in {tmp_path}"
+
+
+def figures(rate: Rate | None) -> tuple | None:
+    return None if rate is None else (rate.per_core_s, rate.runs, rate.kind)
+
+
+def row(run: str, *, engine="liggghts", kind="tumbler", n=10_000, steps=100_000, cpu=500.0, np=1, measure="cpu"):
+    """A results file's row for one run, as ``granflow report`` writes it (the figures the rate needs)."""
+    return {"run": run, "engine": engine, "kind": kind, "np": np, "steps": steps, "engine_core_s": cpu,
+            "cost_measure": measure, "results": {"n_particles": n}, "scene": {}}
+
+
+def test_a_fresh_clone_times_a_scene_by_the_runs_the_results_files_recorded(tmp_path):
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "study-a.json").write_text(json.dumps({"runs": [
+        row("tumbler-a", cpu=500.0),  # 2e6 particle-steps per s
+        row("tumbler-b", cpu=250.0),  # 4e6
+        row("tumbler-wall", cpu=1.0, measure="wall"),  # wall time x ranks: not a CPU measurement
+        row("tumbler-2", cpu=1.0, np=2),
+        row("tumbler-tiny", n=10, steps=10, cpu=1e-6),
+        {"run": "pile-x", "engine": "liggghts", "kind": "pile", "np": 1, "steps": 1, "engine_core_s": 1.0,
+         "cost_measure": "cpu", "results": {}},  # no particle count: left out
+    ]}))
+    # the same run in a second study's file counts once
+    (results / "study-b.json").write_text(json.dumps({"runs": [row("tumbler-b", cpu=250.0), row("tumbler-c", cpu=1000.0)]}))
+    (results / "broken.json").write_text("{")
+    (results / "a-list.json").write_text("[]")
+    assert figures(recorded_rate(results, "liggghts", "tumbler")) == (2e6, 3, "tumbler")  # median of 1, 2, 4 e6
+    assert recorded_rate(results, "lammps") is None
+    empty = tmp_path / "runs"
+    empty.mkdir()
+    rate = rate_for(empty, "liggghts", "tumbler", results)
+    assert figures(rate) == (2e6, 3, "tumbler") and "recorded in" in rate.source and "machine that made" in rate.source
+    fake_run(empty, "here", cpu=100.0)  # this machine's own finished run comes first
+    assert figures(rate_for(empty, "liggghts", "tumbler", results)) == (1e7, 1, "tumbler")
 
 
 def test_check_says_what_the_scene_will_cost(tmp_path):
@@ -60,4 +97,5 @@ def test_check_says_what_the_scene_will_cost(tmp_path):
     assert "about 1 core-hours" in line and "1 finished liggghts tumbler run(s)" in line
     p = subprocess.run([sys.executable, "-m", "granflow", "check", str(ROOT / "inputs" / "tumbler.yaml"),
                         "--runs", str(tmp_path / "none")], capture_output=True, text=True)
-    assert p.returncode == 0 and "no finished liggghts run in" in p.stdout, p.stdout + p.stderr
+    assert p.returncode == 0 and "recorded in" in p.stdout and "core-hours" in p.stdout, p.stdout + p.stderr
+    assert "no finished liggghts run in" in describe(scene, plan, tmp_path / "none", results_dir=tmp_path)

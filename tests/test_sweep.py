@@ -446,6 +446,30 @@ def test_prune_removes_only_earlier_versions_of_the_same_sweep(monkeypatch: pyte
     assert (out / "sweeps" / "s-0123abcd").exists() and old.points[0].run_dir.exists()
 
 
+def test_points_a_results_file_recorded_are_named_and_left_out_on_request(monkeypatch: pytest.MonkeyPatch,
+                                                                          tmp_path: Path, capsys: Any) -> None:
+    """A fresh clone has the studies' results files but not their run directories: the sweep says
+    which points those files hold, and --skip-recorded runs only the others."""
+    standin_modules(monkeypatch)
+    f = tmp_path / "s.yaml"
+    out, results = tmp_path / "out", tmp_path / "results"
+    f.write_text(yaml.safe_dump({"base": BASE, "grid": {"material.friction": [0.2, 0.3, 0.4]}}))
+    s = store.build_sweep(sweep_spec.load_sweep(f), out)
+    results.mkdir()
+    row = {"run": s.points[1].run_dir.name, "results": {"angle_deg": 30.0}, "scene": {}}
+    (results / "study.json").write_text(json.dumps({"runs": [row, {"run": "no-scene", "results": {}}]}))
+    (results / "broken.json").write_text("{")
+    for skip in (False, True):
+        args = _cli(["sweep", str(f), "--dry-run", "--out", str(out), "--results", str(results)]
+                    + (["--skip-recorded"] if skip else []))
+        assert args.func(args) == 0
+        text = capsys.readouterr().out
+        assert f"point 0001: recorded in {results / 'study.json'}" in text
+        commands = [ln for ln in text.splitlines() if "granflow run" in ln]
+        assert [c.split("points/")[1][:4] for c in commands] == (["0000", "0002"] if skip else ["0000", "0001", "0002"])
+        assert ("not run (the report takes it from the file)" in text) == skip
+
+
 def test_cli_rejects_bad_arguments(tmp_path: Path) -> None:
     f = tmp_path / "s.yaml"
     f.write_text(yaml.safe_dump({"base": BASE, "gird": {}}))

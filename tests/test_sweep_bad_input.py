@@ -146,11 +146,12 @@ def test_a_base_file_beside_the_sweep_file_is_accepted(tmp_path: Path, capsys: p
     (tmp_path / "scenes" / "b.yaml").write_text(yaml.safe_dump(BASE))
     f = tmp_path / "ok.yaml"
     f.write_text(yaml.safe_dump({"base": "scenes/b.yaml", "grid": GRID}))
-    rc = main(["sweep", str(f), "--out", str(tmp_path / "runs"), "--dry-run"])
+    (tmp_path / "no-results").mkdir()
+    rc = main(["sweep", str(f), "--out", str(tmp_path / "runs"), "--dry-run", "--results", str(tmp_path / "no-results")])
     out = capsys.readouterr().out
     assert rc == 0 and "2 points, 2 to run" in out
-    # what each point will cost is said before anything runs (no finished run here to time it by)
-    assert out.count("particle-steps (no finished liggghts run to time it by)") == 2
+    # what each point will cost is said before anything runs (no finished or recorded run to time it by)
+    assert out.count("particle-steps (no finished or recorded liggghts run to time it by)") == 2
 
 
 def test_a_scene_warning_shared_by_the_points_is_shown_once(tmp_path: Path, capsys: pytest.CaptureFixture[str],

@@ -8,6 +8,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
+from granflow.core.recorded import recorded_runs
 from granflow.scene.dotted import set_dotted
 from granflow.sweep.spec import load_sweep
 from granflow.sweep.store import build_sweep
@@ -15,8 +16,11 @@ from granflow.sweep.store import build_sweep
 from .spec import Calibration
 
 
-def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callable[[Any, list[Any]], bool]) -> list[Path]:
-    """Run each ``predict`` sweep of ``cal`` with its parameters at ``x``; the sweep folders."""
+def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callable[[Any, list[Any]], bool],
+            skip_recorded: Path | None = None) -> list[Path]:
+    """Run each ``predict`` sweep of ``cal`` with its parameters at ``x``; the sweep folders.
+    With ``skip_recorded`` (a results folder), points whose run a results file there recorded
+    are not run again."""
     out = []
     for f in cal.predict:
         spec = load_sweep(f)
@@ -30,6 +34,9 @@ def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callab
         sweep = build_sweep(spec, out_root)
         sweep.write()
         todo = sweep.todo()
+        if skip_recorded is not None:
+            done = recorded_runs(skip_recorded)
+            todo = [p for p in todo if p.run_dir.name not in done]
         if todo and runner(sweep, todo):
             raise KeyboardInterrupt
         sweep.collect()

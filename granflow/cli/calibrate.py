@@ -32,6 +32,15 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     p.add_argument("--budget", type=int, help="override the file's budget (evaluations)")
     p.add_argument("--predict", action="store_true",
                    help="then run the file's 'predict' sweeps with the calibrated values (a blind prediction)")
+    p.add_argument("--at", type=float, nargs="+", metavar="VALUE",
+                   help="with --predict: skip the search and predict at these values of the parameters, in the "
+                        "file's order (a calibrated value from a report, on a machine without the calibration's "
+                        "runs); each must lie within its bounds")
+    p.add_argument("--skip-recorded", action="store_true",
+                   help="with --predict: leave out the prediction points whose run a results file (--results) "
+                        "already recorded")
+    p.add_argument("--results", type=Path, default=None,
+                   help="the results files --skip-recorded reads (default: the checkout's validation/results)")
     p.add_argument("--json", action="store_true", help="print the answer as JSON")
     p.set_defaults(func=cmd_calibrate)
 
@@ -52,12 +61,20 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             raise CalibrationError(f"--budget must be at least 2, got {args.budget}")
         cal = dataclasses.replace(cal, budget=args.budget)
     jobs = args.jobs or max(1, min(cal.batch, local.cpu_count() // args.np))
+    skip = None
+    if args.skip_recorded:
+        from granflow.core import paths
+        skip = args.results or paths.results_dir()
+        if skip is None:
+            raise CalibrationError("--skip-recorded: no results folder found; name one with --results")
 
     def runner(sweep, todo) -> bool:
         if args.executor == "slurm":
             return not slurm.run_slurm(sweep, todo, np=args.np).followed
         return local.run_local(sweep, todo, jobs=jobs, np=args.np)
 
+    if args.at is not None:
+        return predict_at(cal, args, runner, skip)
     record = calibrate(cal, args.out, runner)
     here = folder(cal, args.out)
     ans = record.get("answer")
@@ -78,6 +95,28 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise CalibrationError(f"{cal.name} does not reproduce its targets ({missed}): no blind prediction made "
                                "from it; widen the bounds or calibrate another parameter")
     if args.predict and ans:
-        for sweep_dir in predict(cal, ans["x"], args.out, runner):
+        for sweep_dir in predict(cal, ans["x"], args.out, runner, skip):
             print(f"prediction: {sweep_dir}")
     return 0 if ans else 1
+
+
+def predict_at(cal, args: argparse.Namespace, runner, skip) -> int:
+    """``--predict --at V...``: the blind prediction at values given, no search run."""
+    from granflow.calibrate.predict import predict
+    from granflow.calibrate.spec import CalibrationError
+
+    if not args.predict:
+        raise CalibrationError("--at gives the values to predict at: use it with --predict")
+    if len(args.at) != len(cal.parameters):
+        raise CalibrationError(f"--at: {cal.name} has {len(cal.parameters)} parameter(s) "
+                               f"({', '.join(p.key for p in cal.parameters)}), got {len(args.at)} value(s)")
+    for p, v in zip(cal.parameters, args.at):
+        if not p.low <= v <= p.high:
+            raise CalibrationError(f"--at: {p.key} = {v:g} is outside its bounds [{p.low:g}, {p.high:g}]")
+    if not cal.predict:
+        raise CalibrationError(f"{args.calibration}: no 'predict' sweeps to run")
+    print(f"{cal.name}: predicting at " + ", ".join(f"{p.key} = {v:.4g}" for p, v in zip(cal.parameters, args.at))
+          + " (given with --at; no search run)", flush=True)
+    for sweep_dir in predict(cal, args.at, args.out, runner, skip):
+        print(f"prediction: {sweep_dir}")
+    return 0

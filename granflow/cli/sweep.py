@@ -6,6 +6,7 @@ import argparse
 import shlex
 from pathlib import Path
 
+from granflow.core import paths
 from granflow.core.errors import SceneError
 
 HELP_EPILOG = """\
@@ -45,6 +46,13 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     p.add_argument("--out", type=Path, default=Path("runs"), help="output root holding run dirs and sweeps/ (default: runs)")
     p.add_argument("--dry-run", action="store_true",
                    help="write the point scenes (and for slurm the job script) but run nothing")
+    p.add_argument("--skip-recorded", action="store_true",
+                   help="leave out the points whose scene a results file already recorded (--results; a fresh "
+                        "clone has the validation studies' answers but not their run directories): the report "
+                        "takes those points from the file")
+    p.add_argument("--results", type=Path, default=None,
+                   help="the results files --skip-recorded and the cost estimate read (default: the checkout's "
+                        "validation/results)")
     p.add_argument("--no-follow", action="store_true",
                    help="slurm: submit and return; re-run the command later to collect")
     p.add_argument("--poll", type=float, default=5.0, help="slurm: seconds between squeue polls (default 5)")
@@ -56,9 +64,9 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
     return p
 
 
-def print_costs(todo: list, runs_root: Path) -> None:
+def print_costs(todo: list, runs_root: Path, results_dir: Path | None = None) -> None:
     """Each point's measuring work and core hours at this machine's measured rate, and the sum."""
-    from granflow.run.cost import Rate, estimate, measured_rate
+    from granflow.run.cost import Rate, estimate, rate_for
     from granflow.scene.plan import make_plan
 
     rates: dict[tuple[str, str], Rate | None] = {}  # each (engine, kind) read from the runs once
@@ -66,17 +74,29 @@ def print_costs(todo: list, runs_root: Path) -> None:
     for p in todo:
         key = (p.scene.engine, p.scene.geometry.kind)
         if key not in rates:
-            rates[key] = measured_rate(runs_root, *key)
+            rates[key] = rate_for(runs_root, *key, results_dir)
         ps, hours = estimate(p.scene, make_plan(p.scene), rates[key])
         if hours is None:
             known = False
-            print(f"  point {p.tag}: {ps:.3g} particle-steps (no finished {p.scene.engine} run to time it by)")
+            print(f"  point {p.tag}: {ps:.3g} particle-steps (no finished or recorded {p.scene.engine} run to "
+                  "time it by)")
         else:
             total += hours
             print(f"  point {p.tag}: {ps:.3g} particle-steps, about {hours:.2g} core-hours")
     if known:
-        print(f"  about {total:.2g} core-hours in all, the fills and settles on top (rates measured on the "
-              f"finished runs in {runs_root}; `granflow check --runs` gives one scene's)")
+        sources = sorted({r.source for r in rates.values() if r is not None})
+        print(f"  about {total:.2g} core-hours in all, the fills and settles on top (rates: the median of "
+              f"{'; '.join(sources)}; `granflow check --runs` gives one scene's)")
+
+
+def recorded_points(todo: list, results_dir: Path | None) -> dict[str, Path]:
+    """The points to run (by tag) whose run a results file in ``results_dir`` recorded, and that file."""
+    from granflow.core.recorded import recorded_runs
+
+    if results_dir is None:
+        return {}
+    rec = recorded_runs(results_dir)
+    return {p.tag: rec[p.run_dir.name] for p in todo if p.run_dir.name in rec}
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -97,9 +117,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.prune:
         prune(sweep, dry_run=args.dry_run)
     todo = sweep.todo()
+    results_dir = args.results or paths.results_dir()
+    recorded = recorded_points(todo, results_dir)
+    if args.skip_recorded:
+        todo = [p for p in todo if p.tag not in recorded]
     print(f"sweep {spec.name}: {len(sweep.points)} points, {len(todo)} to run -> {sweep.dir}", flush=True)
+    for tag, file in recorded.items():
+        print(f"  point {tag}: recorded in {file}, its run directory is not under {sweep.out_root}: "
+              + ("not run (the report takes it from the file)" if args.skip_recorded
+                 else "run again (--skip-recorded leaves it out)"), flush=True)
     if args.dry_run and todo:
-        print_costs(todo, sweep.out_root)
+        print_costs(todo, sweep.out_root, results_dir)
     if args.executor == "local":
         if args.dry_run:
             for p in todo:
@@ -127,4 +155,5 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"{sweep.summary()}; table: {len(table)} rows", flush=True)
         if not res.followed:
             return 130
-    return 0 if all(s == "done" for s in sweep.statuses().values()) else 1
+    return 0 if all(s == "done" for t, s in sweep.statuses().items()
+                    if not (args.skip_recorded and f"{t:04d}" in recorded)) else 1

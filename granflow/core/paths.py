@@ -53,6 +53,16 @@ def reference_dir() -> Path:
     return data_dir("reference")
 
 
+def results_dir() -> Path | None:
+    """The committed results files of the validation studies (``validation/results``, one JSON
+    per study: its runs' scenes, results and cost); None where there are none."""
+    try:
+        where = reference_dir() / "results"
+    except GranflowError:
+        return None
+    return where if where.is_dir() else None
+
+
 def profiles_dir() -> Path:
     """Named speed/accuracy profiles (fast.yaml)."""
     return data_dir("profiles")

@@ -1,5 +1,7 @@
 """What a run will cost before it starts: the particle-steps of its measuring phases, and core
-hours at the rate this machine's finished runs of the same engine reached.
+hours at the rate this machine's finished runs of the same engine reached, or, where this machine
+has none yet (a fresh clone), at the rate the runs recorded in the committed results files
+reached on the machine that made them.
 
 Low-Fr drums are slow in rotation and a large bed is slow per step; ``granflow check`` and
 ``granflow sweep --dry-run`` say so before a core is spent."""
@@ -11,6 +13,8 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from granflow.core import paths, recorded
 
 from . import rundir
 
@@ -26,6 +30,7 @@ class Rate:
     per_core_s: float
     runs: int
     kind: str | None = None  # the experiment kind of those runs (None: of every kind)
+    source: str = ""  # where the runs are: "finished ... run(s) in runs", "... recorded in validation/results"
 
 
 def work(n_particles: int, steps: int) -> float:
@@ -36,6 +41,12 @@ def work(n_particles: int, steps: int) -> float:
 def core_hours(particle_steps: float, rate: Rate) -> float:
     """Pure: core hours of ``particle_steps`` at ``rate``."""
     return particle_steps / rate.per_core_s / 3600.0
+
+
+def _median_rate(rates: dict[str, list[float]], kind: str | None) -> tuple[float, int, str | None] | None:
+    """Pure: the median of ``kind``'s rates where it has any, else of every kind's."""
+    chosen = rates.get(kind or "") or [r for rs in rates.values() for r in rs]
+    return (statistics.median(chosen), len(chosen), kind if kind in rates else None) if chosen else None
 
 
 def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate | None:
@@ -54,8 +65,46 @@ def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate
             continue
         if work(n, steps) >= MIN_WORK:
             rates.setdefault(str(m.get("kind")), []).append(work(n, steps) / cpu)
-    chosen = rates.get(kind or "") or [r for rs in rates.values() for r in rs]
-    return Rate(statistics.median(chosen), len(chosen), kind if kind in rates else None) if chosen else None
+    got = _median_rate(rates, kind)
+    if got is None:
+        return None
+    which = f"{engine} {got[2]}" if got[2] else engine
+    return Rate(*got, source=f"finished {which} run(s) in {runs_root}")
+
+
+def recorded_rate(results_dir: Path, engine: str, kind: str | None = None) -> Rate | None:
+    """The rate of the one-rank ``engine`` runs that the results files in ``results_dir``
+    recorded with their engine CPU time (``cost_measure: cpu``; wall time x ranks is not a CPU
+    measurement), each run once, as ``measured_rate`` chooses them; None where there is none.
+    Those runs ran on the machine that wrote the files, not necessarily this one."""
+    rates: dict[str, list[float]] = {}
+    seen: set[str] = set()
+    for _, name, r in recorded.recorded_rows(results_dir):
+        try:
+            n, cpu, steps = int(r["results"]["n_particles"]), float(r["engine_core_s"]), int(r["steps"])
+        except (KeyError, TypeError, ValueError):
+            continue  # a row without the figures (a pile: no particle count in its results)
+        if name in seen or r.get("cost_measure") != "cpu" or r.get("engine") != engine or r.get("np", 1) != 1:
+            continue
+        seen.add(name)
+        if cpu > 0 and work(n, steps) >= MIN_WORK:
+            rates.setdefault(str(r.get("kind")), []).append(work(n, steps) / cpu)
+    got = _median_rate(rates, kind)
+    if got is None:
+        return None
+    which = f"{engine} {got[2]}" if got[2] else engine
+    return Rate(*got, source=f"{which} run(s) recorded in {results_dir}, on the machine that made them")
+
+
+def rate_for(runs_root: Path, engine: str, kind: str | None = None,
+             results_dir: Path | None = None) -> Rate | None:
+    """This machine's rate (``measured_rate``), else the recorded one (``recorded_rate``, from
+    ``results_dir`` or the committed results files); None where neither has a run."""
+    rate = measured_rate(runs_root, engine, kind)
+    if rate is None:
+        results_dir = results_dir or paths.results_dir()
+        rate = recorded_rate(results_dir, engine, kind) if results_dir is not None else None
+    return rate
 
 
 def estimate(scene: Any, plan: Any, rate: Rate | None) -> tuple[float, float | None]:
@@ -64,16 +113,18 @@ def estimate(scene: Any, plan: Any, rate: Rate | None) -> tuple[float, float | N
     return ps, None if rate is None else core_hours(ps, rate)
 
 
-def describe(scene: Any, plan: Any, runs_root: Path, rate: Rate | None = None) -> str:
+def describe(scene: Any, plan: Any, runs_root: Path, rate: Rate | None = None,
+             results_dir: Path | None = None) -> str:
     """One line: the measuring phases' particle-steps and, where ``runs_root`` holds finished
-    runs of the scene's engine (or ``rate`` is given), their core hours."""
-    rate = rate or measured_rate(runs_root, scene.engine, scene.geometry.kind)
+    runs of the scene's engine or the results files recorded some (``rate_for``), or ``rate``
+    is given, their core hours."""
+    rate = rate or rate_for(runs_root, scene.engine, scene.geometry.kind, results_dir)
     ps, hours = estimate(scene, plan, rate)
     phases = " and ".join(scene.kind.measuring)
     line = (f"work: {plan.n_particles} particles x up to {scene.kind.measure_steps(plan)} steps ({phases}) = "
             f"{ps:.3g} particle-steps, the fill and settle on top")
     if rate is None or hours is None:
-        return line + f"; no finished {scene.engine} run in {runs_root} to measure this machine's rate from"
-    which = f"{scene.engine} {rate.kind}" if rate.kind else scene.engine
+        return line + (f"; no finished {scene.engine} run in {runs_root}, nor one recorded in the results "
+                       "files, to measure a rate from")
     return (line + f"; about {hours:.2g} core-hours at {rate.per_core_s:.3g} particle-steps "
-            f"per core-second (the median of {rate.runs} finished {which} run(s) in {runs_root})")
+            f"per core-second (the median of {rate.runs} {rate.source})")

@@ -12,6 +12,7 @@ from typing import Any, Sequence
 import yaml
 
 from granflow import kinds
+from granflow.core import recorded
 from granflow.core.errors import GranflowError, RunDirError
 from granflow.run import rundir
 from granflow.sweep.spec import load_sweep
@@ -65,12 +66,6 @@ def results_name(study: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "_", study).strip("_") + ".json"
 
 
-def _rows_of(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """A results file's per-run rows that can stand for a run (results and scene), by run folder name."""
-    return {str(r.get("run")): r for r in data.get("runs") or []
-            if isinstance(r, dict) and isinstance(r.get("results"), dict) and isinstance(r.get("scene"), dict)}
-
-
 def recorded_rows(results_dir: Path, study: str) -> tuple[Path | None, dict[str, dict[str, Any]]]:
     """The runs a study's results file in ``results_dir`` recorded (``model.run_row``), by run
     folder name (``<kind>-<scene id>``: the scene's content hash), and that file; also from the
@@ -79,14 +74,11 @@ def recorded_rows(results_dir: Path, study: str) -> tuple[Path | None, dict[str,
     rows: dict[str, dict[str, Any]] = {}
     for name in [study] + [f"{study} ({k})" for k in kinds.KINDS]:
         path = results_dir / results_name(name)
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
-            continue
-        if not isinstance(data, dict):
+        data = recorded.read_file(path)
+        if data is None:
             continue
         found = found or path
-        rows = {**_rows_of(data), **rows}  # the study's own file first
+        rows = {**recorded.rows_of(data), **rows}  # the study's own file first
     return found, rows
 
 
@@ -214,7 +206,7 @@ def _add_results_file(found: _Found, path: Path, runs_root: Path) -> None:
     if not (isinstance(data, dict) and isinstance(data.get("study"), str)):
         raise ReportError(f"{path}: not a study's results file (make report writes them: no 'study' in it)")
     name = data["study"]
-    rows = _rows_of(data)
+    rows = recorded.rows_of(data)
     if not rows:
         found.as_recorded[name] = path
         return
