@@ -93,9 +93,27 @@ def test_check_says_what_the_scene_will_cost(tmp_path):
     steps = plan.kind.spinup_steps + plan.kind.rotate_steps
     fake_run(tmp_path, "a", n=plan.n_particles, steps=steps, cpu=3600.0)  # one core-hour for this very work
     line = describe(scene, plan, tmp_path)
-    assert f"{plan.n_particles} particles x up to {steps} steps (rotate and measure)" in line
+    assert f"{plan.n_particles} particles x up to {steps} steps (rotate and measure;" in line
     assert "about 1 core-hours" in line and "1 finished liggghts tumbler run(s)" in line
     p = subprocess.run([sys.executable, "-m", "granflow", "check", str(ROOT / "inputs" / "tumbler.yaml"),
                         "--runs", str(tmp_path / "none")], capture_output=True, text=True)
     assert p.returncode == 0 and "recorded in" in p.stdout and "core-hours" in p.stdout, p.stdout + p.stderr
     assert "no finished liggghts run in" in describe(scene, plan, tmp_path / "none", results_dir=tmp_path)
+
+
+def test_a_heap_made_in_its_fill_is_timed_by_its_fill_and_settle():
+    """A poured heap has no measuring phase of its own: the estimate counts the most its fill
+    and settle can take, not zero."""
+    import yaml
+
+    from granflow.scene.loading import scene_from_dict
+    from granflow.scene.plan import max_steps
+
+    data = yaml.safe_load((ROOT / "inputs" / "validation" / "pile_base.yaml").read_text())
+    data["geometry"]["method"] = "pour"
+    data["run"]["fill"] = {"max_time": 1.5}
+    scene = scene_from_dict(data, ROOT / "inputs" / "validation")
+    plan = make_plan(scene)
+    assert scene.kind.measure_steps(plan) == 0
+    line = describe(scene, plan, ROOT / "none", rate=Rate(1e6, 1))
+    assert f"x up to {max_steps(plan, scene)} steps (the fill and settle" in line and "about 0 core" not in line

@@ -107,9 +107,20 @@ def rate_for(runs_root: Path, engine: str, kind: str | None = None,
     return rate
 
 
+def counted_steps(scene: Any, plan: Any) -> tuple[int, str]:
+    """Pure: the steps the estimate counts and what they are: the kind's measuring phases, or,
+    where those take none of their own (a poured heap is made in its fill), the most the fill and
+    settle can take."""
+    n = scene.kind.measure_steps(plan)
+    if n > 0:
+        return n, f"{' and '.join(scene.kind.measuring)}; the fill and settle on top"
+    from granflow.scene.plan import max_steps
+    return max_steps(plan, scene), "the fill and settle, at their time limits: the experiment is made in them"
+
+
 def estimate(scene: Any, plan: Any, rate: Rate | None) -> tuple[float, float | None]:
-    """Pure: (particle-steps of the scene's measuring phases, their core hours at ``rate`` or None)."""
-    ps = work(plan.n_particles, scene.kind.measure_steps(plan))
+    """Pure: (particle-steps of the steps ``counted_steps`` counts, their core hours at ``rate`` or None)."""
+    ps = work(plan.n_particles, counted_steps(scene, plan)[0])
     return ps, None if rate is None else core_hours(ps, rate)
 
 
@@ -120,9 +131,8 @@ def describe(scene: Any, plan: Any, runs_root: Path, rate: Rate | None = None,
     is given, their core hours."""
     rate = rate or rate_for(runs_root, scene.engine, scene.geometry.kind, results_dir)
     ps, hours = estimate(scene, plan, rate)
-    phases = " and ".join(scene.kind.measuring)
-    line = (f"work: {plan.n_particles} particles x up to {scene.kind.measure_steps(plan)} steps ({phases}) = "
-            f"{ps:.3g} particle-steps, the fill and settle on top")
+    n, what = counted_steps(scene, plan)
+    line = f"work: {plan.n_particles} particles x up to {n} steps ({what}) = {ps:.3g} particle-steps"
     if rate is None or hours is None:
         return line + (f"; no finished {scene.engine} run in {runs_root}, nor one recorded in the results "
                        "files, to measure a rate from")
