@@ -60,6 +60,33 @@ def test_beads_scattered_over_the_base_are_no_heap(tmp_path):
         heap_angle(frame_of(tmp_path, fr), 0.025)
 
 
+def stacked_bed(top_d, base_radius: float = 0.025, d: float = 0.001) -> synthetic.SynthFrame:
+    """Columns of beads one diameter apart over the base, stacked up to ``top_d(rho)`` diameters."""
+    xs = np.arange(-base_radius, base_radius + 1e-12, d)
+    x, y = (a.ravel() for a in np.meshgrid(xs, xs))
+    inside = np.hypot(x, y) <= base_radius
+    cols = []
+    for cx, cy in zip(x[inside], y[inside]):
+        for k in range(max(1, int(round(top_d(math.hypot(cx, cy)))))):
+            cols.append((cx, cy, (k + 0.5) * d))
+    a = np.array(cols)
+    n = len(a)
+    data = {"id": np.arange(1, n + 1, dtype=float), "type": np.ones(n), "x": a[:, 0], "y": a[:, 1], "z": a[:, 2],
+            "radius": np.full(n, d / 2)}
+    return synthetic.SynthFrame(0, data, lo=(-0.026, -0.026, -0.001), hi=(0.026, 0.026, 0.01))
+
+
+@pytest.mark.parametrize("top_d, says", [
+    (lambda rho: 1 + 3 * rho / 0.025, "rises outward by .* the beads lie in a ring"),  # the middle emptied, as a pour leaves it
+    (lambda rho: 3.0, "falls by only .* the beads lie in a flat layer"),
+])
+def test_a_ring_or_a_flat_layer_is_no_heap(tmp_path, top_d, says):
+    """Poured elastic beads can leave a ring, higher away from the axis, two or three beads deep:
+    the reading says there is no heap, not a negative angle of repose."""
+    with pytest.raises(NoHeap, match=says):
+        heap_angle(frame_of(tmp_path, stacked_bed(top_d)), 0.025)
+
+
 def test_base_beads_pave_the_disc_with_touching_beads():
     a = 0.0005
     c = base_beads(0.01, a)

@@ -8,7 +8,9 @@ read higher, the farther out they are). The columns are grouped in ``sectors`` e
 sectors of azimuth; in each a straight line of height against distance from the axis is
 fitted between ``inner`` and ``outer`` of the heap's foot radius, leaving out the rounded
 top and the foot where the flank meets the base; columns more than ``HOLE_D`` d below the
-line (gaps in the surface layer) are left out and the line fitted again, twice. The angle is the mean of the sectors' angles, its error their
+line (gaps in the surface layer) are left out and the line fitted again, twice. Beads that
+stand no higher than 1.5 d, or whose surface falls less than ``MIN_DROP_D`` d over the fitted
+range (a flat layer, or a ring higher away from the axis), are no heap (:class:`NoHeap`). The angle is the mean of the sectors' angles, its error their
 standard deviation over sqrt(sectors); one line through every sector's profile is given too.
 Works on any LAMMPS or LIGGGHTS dump with positions (radii from a radius or diameter column,
 or ``diameter``). Lengths in the dump's units (m for granflow's runs), angles in degrees.
@@ -34,6 +36,10 @@ SECTORS = 16
 #: a column whose highest bead lies this many diameters below its sector's line is a gap in
 #: the surface layer (the bead that would cover it sits in the next column), not the surface
 HOLE_D = 1.0
+#: a heap's flank falls outward by at least this many bead diameters over the fitted range;
+#: a surface that falls less (or rises: a ring) cannot be told from its own roughness
+#: (a few tenths of a diameter) and is no heap
+MIN_DROP_D = 1.0
 
 
 class NoHeap(AnalysisError):
@@ -120,6 +126,14 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
         raise AnalysisError(f"{frame.source}: fewer than 3 sectors hold a flank profile")
     a = np.array(angles)
     slope_all, icpt_all = np.polyfit(np.concatenate(xs), np.concatenate(ys), 1)
+    drop = -slope_all * (outer - inner) * foot / d  # the flank's fall over the fitted range [d]
+    if drop < MIN_DROP_D:
+        shape = (f"rises outward by {-drop:.2g} bead diameters: the beads lie in a ring, higher away from the "
+                 "axis (poured elastic beads bounce out of its middle)" if drop < 0 else
+                 f"falls by only {drop:.2g} bead diameters: the beads lie in a flat layer")
+        raise NoHeap(f"{frame.source}: no heap: over the flank fitted ({inner:.0%} to {outer:.0%} of the foot "
+                     f"radius) the surface {shape}, where a heap's flank falls by more than {MIN_DROP_D:g}: there "
+                     "is no flank to measure", int(on.sum()))
     rms = float(np.sqrt(np.mean(np.concatenate(resid) ** 2)) / d)
     return HeapAngle(float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))), tuple(float(x) for x in a),
                      math.degrees(math.atan(-slope_all)), float(icpt_all), (inner * foot, outer * foot),
