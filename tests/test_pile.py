@@ -5,12 +5,14 @@ cylinder lift, the pour too, and that rolling friction makes the heap steeper.""
 from __future__ import annotations
 
 import copy
+import json
 import math
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from granflow.analysis import synthetic
 from granflow.analysis.dumps import read_frames
@@ -85,6 +87,29 @@ def test_a_ring_or_a_flat_layer_is_no_heap(tmp_path, top_d, says):
     the reading says there is no heap, not a negative angle of repose."""
     with pytest.raises(NoHeap, match=says):
         heap_angle(frame_of(tmp_path, stacked_bed(top_d)), 0.025)
+
+
+def test_the_picture_of_a_ring_says_no_heap(tmp_path):
+    """A run whose beads made no heap is drawn (the bed and its profile, no fitted flank), as
+    its results say, not refused with a missing angle."""
+    from granflow.kinds.pile import PileKind
+
+    run = tmp_path / "run"
+    run.mkdir()
+    synthetic.write_dump(run / "heap.dump", [stacked_bed(lambda rho: 1 + 3 * rho / 0.025)])
+    with pytest.raises(NoHeap) as err:
+        heap_angle(next(iter(read_frames(run / "heap.dump"))), 0.025)
+    shape = err.value.shape
+    (run / "scene.yaml").write_text(yaml.safe_dump({"name": "ring", "geometry": {"kind": "pile", "base": "beads"}}))
+    (run / "results.json").write_text(json.dumps({"kind": "pile", "angle_deg": None, "n_heap": 900, "n_poured": 3000,
+                                                  "base_radius_m": 0.025, "diameter_m": 0.001, "no_heap": shape}))
+    from granflow.view import pile as pile_view
+
+    fig = pile_view.picture(run)  # the kind's drawing (granflow.view.picture first checks the run is complete)
+    assert fig._suptitle.get_text() == "ring: no heap; the beads lie in a ring, higher away from the axis"
+    assert not [ln for ax in fig.axes for ln in ax.get_lines() if "fitted" in (ln.get_label() or "")
+                or (ln.get_label() or "").startswith("line over")]
+    assert PileKind().headline(json.loads((run / "results.json").read_text())).endswith("in a ring, higher away from the axis")
 
 
 def test_base_beads_pave_the_disc_with_touching_beads():

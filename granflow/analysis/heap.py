@@ -45,9 +45,10 @@ MIN_DROP_D = 1.0
 class NoHeap(AnalysisError):
     """The beads on the base make no heap (a scattered layer): a result, not a failed analysis."""
 
-    def __init__(self, message: str, n_on_base: int) -> None:
+    def __init__(self, message: str, n_on_base: int, shape: str) -> None:
         super().__init__(message)
         self.n_on_base = n_on_base
+        self.shape = shape  # what they make instead, in a few words
 
 
 @dataclass(frozen=True)
@@ -100,7 +101,8 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     if tall.size == 0:
         raise NoHeap(f"{frame.source}: no heap: none of the {int(on.sum())} beads on the base stands more than "
                      "1.5 bead diameters high (they lie scattered, as elastic beads poured from a height do): "
-                     "there is no flank to measure", int(on.sum()))
+                     "there is no flank to measure", int(on.sum()),
+                     "scattered, none stacked more than 1.5 diameters high")
     foot = min(base_radius, float(np.percentile(tall, 98)) + 0.5 * d) if tall.size else base_radius
     sel = (col_rho >= inner * foot) & (col_rho <= outer * foot)
     if (outer - inner) * foot < 3 * d:
@@ -133,7 +135,8 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
                  f"falls by only {drop:.2g} bead diameters: the beads lie in a flat layer")
         raise NoHeap(f"{frame.source}: no heap: over the flank fitted ({inner:.0%} to {outer:.0%} of the foot "
                      f"radius) the surface {shape}, where a heap's flank falls by more than {MIN_DROP_D:g}: there "
-                     "is no flank to measure", int(on.sum()))
+                     "is no flank to measure", int(on.sum()),
+                     "in a ring, higher away from the axis" if drop < 0 else "in a flat layer")
     rms = float(np.sqrt(np.mean(np.concatenate(resid) ** 2)) / d)
     return HeapAngle(float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))), tuple(float(x) for x in a),
                      math.degrees(math.atan(-slope_all)), float(icpt_all), (inner * foot, outer * foot),

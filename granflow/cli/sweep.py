@@ -85,7 +85,8 @@ def print_costs(todo: list, runs_root: Path, results_dir: Path | None = None) ->
             print(f"  point {p.tag}: {ps:.3g} particle-steps, about {hours:.2g} core-hours")
     if known:
         sources = sorted({r.source for r in rates.values() if r is not None})
-        print(f"  about {total:.2g} core-hours in all, the fills and settles on top (rates: the median of "
+        print(f"  about {total:.2g} core-hours in all, the fills and settles on top where a kind measures after "
+              f"them (rates: the median of "
               f"{'; '.join(sources)}; `granflow check --runs` gives one scene's)")
 
 

@@ -251,7 +251,7 @@ class PileKind(Kind):
         except NoHeap as e:  # the beads scattered: that is the run's answer, said, not an angle
             warnings.warn(f"{scene.name}: {e}", HeapWarning, stacklevel=2)
             out = {"angle_deg": None, "angle_stderr_deg": None, "regime": "no heap", "n_heap": e.n_on_base,
-                   "note": str(e), **common}
+                   "no_heap": e.shape, "note": str(e), **common}
         rest = _rest(scene, plan, frame)
         if "note" in rest and "note" in out:
             rest["note"] = f"{out['note']}; {rest['note']}"
@@ -266,7 +266,7 @@ class PileKind(Kind):
         a, e = results.get("angle_deg"), results.get("angle_stderr_deg")
         if a is None:
             return (f"no heap: {results.get('n_heap', '?')} of {results.get('n_poured')} beads stayed on the base, "
-                    "none stacked more than 1.5 diameters high")
+                    + results.get("no_heap", "scattered, none stacked more than 1.5 diameters high"))
         return (f"static angle of repose {a:.2f} +/- {e or 0:.2f} deg ({results.get('n_heap')} of "
                 f"{results.get('n_poured')} beads on the base)")
 

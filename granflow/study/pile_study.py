@@ -62,10 +62,14 @@ def _setup(r: RunRecord) -> str:
 def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference) -> Study:
     st = study_shell(name, "pile", source, recs)
     groups: dict[str, list[RunRecord]] = {}
+    no_heap: list[RunRecord] = []
     for r in recs:
         if r.results.get("angle_deg") is None:
             st.notes.append(f"{r.label} ({_setup(r)}): " + (r.results.get("note") or "no angle in results.json")
-                            + "; left out")
+                            + ("; a row of its own, with no angle" if r.results.get("regime") == "no heap"
+                               else "; left out"))
+            if r.results.get("regime") == "no heap":
+                no_heap.append(r)
             continue
         groups.setdefault(scene_key(r.scene, FILL_KEYS), []).append(r)
     for r in recs:
@@ -98,6 +102,11 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
                                f"{mean:.2f} ± {err:.2f} deg (diff {diff:+.2f} ± {sigma:.2f})", status_of(ok),
                                ref.source, f"{ref.confidence}; band assumed", number=mean, error=err,
                                target_value=ref.angle_deg, tolerance=ref.tolerance_deg, unit="deg"))
+    for r in no_heap:  # a set-up that makes no heap is an answer too: shown, not compared
+        res = r.results
+        rows.append([r.label, _setup(r), fmt_num(_dig(r.scene, "material.rolling_friction"), ".3g"), "1",
+                     "no heap", "", "", "n/a", f"{res.get('n_heap')} / {res.get('n_poured')}", "", "",
+                     fmt_num((engine_core_s(r) or 0.0) / 3600, ".3f")])
     if rows:
         st.tables.append(Table(
             "Static angle of repose against the measured pile",
@@ -108,17 +117,20 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
             "foot left out), its error the sectors' spread over sqrt(16) (or the fills' standard error). sigma "
             "adds the measurement's error; a point passes only when |diff| + sigma is inside the band. The "
             f"reference's own simulation read {ref.simulated_deg:g} ± {ref.simulated_err_deg:g} deg; its method "
-            f"is {ref.method}."))
+            f"is {ref.method}. 'no heap': the beads on the base make none (the note says why)."))
+    if pts:
         st.tables.append(_sensitivity(pts))
         st.figures.append(_fig(pts, ref))
-        for r, _, _ in pts:
-            if r.recorded:  # no run directory here to draw from (the study's note says so)
-                continue
-            try:
-                st.pictures.append(Figure(_setup(r), f"{r.label}: {r.results['angle_deg']:.2f} deg",
-                                          png(picture(r.run_dir), dpi=100)))
-            except (GranflowError, OSError, ValueError) as e:
-                st.notes.append(f"{r.label}: no picture ({e})")
+    for r in [r for r, _, _ in pts] + no_heap:
+        if r.recorded:  # no run directory here to draw from (the study's note says so)
+            continue
+        angle = r.results.get("angle_deg")
+        try:
+            st.pictures.append(Figure(_setup(r), f"{r.label}: " + (f"{angle:.2f} deg" if angle is not None
+                                                                   else "no heap"),
+                                      png(picture(r.run_dir), dpi=100)))
+        except (GranflowError, OSError, ValueError) as e:
+            st.notes.append(f"{r.label}: no picture ({e})")
     return st
 
 

@@ -38,15 +38,19 @@ def picture(run_dir: Path) -> Any:
                                           offsets=np.column_stack([x[sl], z[sl]]) * 1e3,
                                           offset_transform=side.transData, facecolors="C0", edgecolors="none"))
     side.plot([-rb * 1e3, rb * 1e3], [0, 0], "k-", lw=2, label=f"base ({scene['geometry'].get('base', 'beads')})")
-    t = math.tan(math.radians(res["angle_fit_deg"]))
-    lo, hi = res["fit_range_m"]
-    for sgn in (-1, 1):
-        rr = np.array([lo, hi])
-        side.plot(sgn * rr * 1e3, (res["intercept_m"] - t * rr) * 1e3, "r-", lw=2,
-                  label="fitted flank" if sgn > 0 else None)
+    heap = res.get("angle_deg") is not None  # else the beads made no heap (results' note says why)
+    if heap:
+        t = math.tan(math.radians(res["angle_fit_deg"]))
+        lo, hi = res["fit_range_m"]
+        for sgn in (-1, 1):
+            rr = np.array([lo, hi])
+            side.plot(sgn * rr * 1e3, (res["intercept_m"] - t * rr) * 1e3, "r-", lw=2,
+                      label="fitted flank" if sgn > 0 else None)
     side.set_aspect("equal")
     side.set_xlim(-1.1e3 * rb, 1.1e3 * rb)
-    side.set_ylim(-2e3 * d, 1e3 * (res["height_m"] + 3 * d))
+    on_base = (z > -0.5 * d) & (np.hypot(x, y) <= rb + d)
+    height = res.get("height_m") or (float((z[on_base] + r[on_base]).max()) if on_base.any() else d)
+    side.set_ylim(-2e3 * d, 1e3 * (height + 3 * d))
     side.set_xlabel("x [mm]")
     side.set_ylabel("z [mm] (base at 0)")
     side.set_title(f"a slab 4 d thick through the axis; {res['n_heap']} of {res['n_poured']} beads on the base",
@@ -60,17 +64,23 @@ def picture(run_dir: Path) -> Any:
     np.maximum.at(top, inv.ravel(), z[on] + r[on])
     crho = np.hypot((keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d)
     prof.plot(crho * 1e3, top * 1e3, ".", ms=2, color="0.4", label="highest bead top of each column")
-    rr = np.linspace(lo, hi, 2)
-    prof.plot(rr * 1e3, (res["intercept_m"] - t * rr) * 1e3, "r-", lw=2,
-              label=f"line over the fitted range: {res['angle_fit_deg']:.1f} deg")
-    prof.axvspan(lo * 1e3, hi * 1e3, color="r", alpha=0.06)
+    if heap:
+        rr = np.linspace(lo, hi, 2)
+        prof.plot(rr * 1e3, (res["intercept_m"] - t * rr) * 1e3, "r-", lw=2,
+                  label=f"line over the fitted range: {res['angle_fit_deg']:.1f} deg")
+        prof.axvspan(lo * 1e3, hi * 1e3, color="r", alpha=0.06)
     prof.set_xlabel("distance from the axis [mm]")
     prof.set_ylabel("height [mm]")
     prof.grid(alpha=0.3)
     prof.legend(fontsize=7)
-    prof.set_title(f"profile over all sectors; sector mean {res['angle_deg']:.2f} +/- "
-                   f"{res.get('angle_stderr_deg') or 0:.2f} deg", fontsize=9)
-    fig.suptitle(f"{scene.get('name', '')}: static angle of repose {res['angle_deg']:.2f} deg", fontsize=10)
+    if heap:
+        prof.set_title(f"profile over all sectors; sector mean {res['angle_deg']:.2f} +/- "
+                       f"{res.get('angle_stderr_deg') or 0:.2f} deg", fontsize=9)
+        fig.suptitle(f"{scene.get('name', '')}: static angle of repose {res['angle_deg']:.2f} deg", fontsize=10)
+    else:
+        prof.set_title("profile over all sectors: no flank to fit", fontsize=9)
+        fig.suptitle(f"{scene.get('name', '')}: no heap; the beads lie "
+                     + res.get("no_heap", "scattered, none stacked more than 1.5 diameters high"), fontsize=10)
     return fig
 
 
