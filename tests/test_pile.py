@@ -248,3 +248,43 @@ def test_smooth_base_scene_renders_a_base_mesh():
     lmp = copy.deepcopy(tiny(geometry__base="smooth", engine="lammps"))
     deck = render_deck(scene_from_dict(lmp), deck_context(scene_from_dict(lmp)))
     assert "region          base cylinder z" in deck
+
+
+def test_granflow_heap_reads_a_foreign_dump_of_known_angle(tmp_path, capsys):
+    """The heap's reading on its own, on a dump no granflow run wrote: a 30 deg heap whose axis
+    is off the origin and whose base is not at z = 0, after a first frame of loose beads."""
+    from granflow.cli import main
+
+    import dataclasses
+
+    fr = synthetic.heap(30.0, 0.025, 0.001, seed=2)
+    shifted = {**fr.data, "x": fr.data["x"] + 0.1, "y": fr.data["y"] - 0.05, "z": fr.data["z"] + 0.3}
+    box = dict(lo=(0.07, -0.08, 0.29), hi=(0.13, -0.02, 0.4))
+    heap = dataclasses.replace(fr, timestep=1000, data=shifted, **box)
+    flat = {**shifted, "z": np.full_like(shifted["z"], 0.3005)}  # every bead on the base, a layer deep
+    loose = dataclasses.replace(fr, timestep=0, data=flat, **box)
+    path = synthetic.write_dump(tmp_path / "foreign.dump", [loose, heap])
+    argv = ["heap", str(path), "--base-radius", "0.025", "--center", "0.1", "-0.05", "--base-z", "0.3"]
+    assert main(argv + ["--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert abs(got["angle_deg"] - 30.0) < 1.5 and got["timestep"] == 1000
+    assert main(argv) == 0
+    assert "static angle of repose: " in capsys.readouterr().out
+    assert main(argv + ["--frame", "0", "--json"]) == 0  # the flat frame: no heap on the base there
+    assert json.loads(capsys.readouterr().out)["angle_deg"] is None
+    assert main(argv[:-1] + ["0.2"]) == 1  # the base given 0.1 m too low: said, not read as a heap in the air
+    assert "no bead rests on the base at z = 0.2" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("extra, msg", [
+    (["--base-radius", "0"], "--base-radius must be above 0"),
+    (["--base-radius", "0.025", "--frame", "5"], "--frame 5: the dump has 1 frame(s)"),
+    (["--base-radius", "0.025", "--sectors", "2"], "--sectors must be at least 3"),
+])
+def test_granflow_heap_refuses_bad_arguments_in_one_line(tmp_path, capsys, extra, msg):
+    from granflow.cli import main
+
+    path = synthetic.write_dump(tmp_path / "h.dump", [synthetic.heap(30.0, 0.025, 0.001)])
+    assert main(["heap", str(path), *extra]) == 1
+    err = capsys.readouterr().err
+    assert msg in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err

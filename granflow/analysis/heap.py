@@ -88,6 +88,11 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     on = (xyz[:, 2] > base_z - 0.5 * d) & (rho <= base_radius + d)
     if on.sum() < 20:
         raise AnalysisError(f"{frame.source}: only {int(on.sum())} beads on the base: no heap to measure")
+    lowest = float((xyz[on, 2] - r[on]).min()) - base_z
+    if lowest > 2 * d:
+        raise AnalysisError(f"{frame.source}: timestep {frame.timestep}: no bead rests on the base at z = {base_z:g} "
+                            f"(the lowest bottom is {lowest / d:.3g} bead diameters above it): the beads are still "
+                            "falling, or the base is elsewhere (give its height)")
     rho, top = rho[on], xyz[on, 2] + r[on] - base_z
     cell = np.floor(np.column_stack([xyz[on, 0] - center[0], xyz[on, 1] - center[1]]) / d).astype(np.int64)
     keys, inv = np.unique(cell, axis=0, return_inverse=True)

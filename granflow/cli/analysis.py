@@ -1,4 +1,4 @@
-"""``granflow flowrate`` and ``granflow repose``: the analysis stage on any run's files."""
+"""``granflow flowrate``, ``granflow repose`` and ``granflow heap``: the analysis stage on any run's files."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from granflow.core.errors import AnalysisError, DumpError
 CHECK_ROWS_HELP = 10
 MIN_DURATION_HELP = 0.3
 
-__all__ = ["register", "cmd_flowrate", "cmd_repose"]
+__all__ = ["register", "cmd_flowrate", "cmd_repose", "cmd_heap"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``flowrate`` and ``repose`` subcommands to the main CLI's subparsers."""
+    """Add the ``flowrate``, ``repose`` and ``heap`` subcommands to the main CLI's subparsers."""
     sp = subparsers.add_parser(
         "flowrate",
         help="steady hopper discharge rate from massflow.txt or dump files",
@@ -90,6 +90,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sp.add_argument("--json", action="store_true", help="print the result as JSON")
     sp.add_argument("--progress", action="store_true", help="show a progress bar while reading dumps")
     sp.set_defaults(func=cmd_repose)
+
+    sp = subparsers.add_parser(
+        "heap",
+        help="static angle of repose of a heap from a dump file",
+        description="Static angle of repose [deg] of a heap standing on a horizontal base about a vertical "
+                    "(z) axis, from one dump frame (the last by default): the highest bead top of each column "
+                    "of a grid one diameter wide, a line fitted to the flank in each of 16 sectors of azimuth "
+                    "between 25%% and 70%% of the foot's radius; the angle is the sectors' mean, its error their "
+                    "spread over sqrt(sectors). Beads that make no heap (scattered, a flat layer, a ring) are "
+                    "said to, with no angle.",
+        epilog="example: granflow heap runs/pile-*/heap.dump --base-radius 0.02")
+    sp.add_argument("paths", nargs="+", metavar="PATH", help="dump file(s) or glob(s) (.gz allowed)")
+    sp.add_argument("--base-radius", required=True, type=float, metavar="R",
+                    help="radius [m] of the base the heap stands on: beads within R + 1 d of the axis make the heap")
+    sp.add_argument("--center", type=float, nargs=2, metavar=("X", "Y"), default=(0.0, 0.0),
+                    help="the heap's axis [m] (default 0 0)")
+    sp.add_argument("--base-z", type=float, metavar="Z", default=0.0, help="height of the base's top [m] (default 0)")
+    sp.add_argument("--diameter", type=float, metavar="D",
+                    help="bead diameter [m] when the dump has no radius or diameter column")
+    sp.add_argument("--frame", type=int, default=-1,
+                    help="frame to read (index after sorting by timestep; default -1, the last)")
+    sp.add_argument("--sectors", type=int, default=16, help="sectors of azimuth (default 16)")
+    sp.add_argument("--json", action="store_true", help="print the result as JSON")
+    sp.set_defaults(func=cmd_heap)
 
 
 def stopped_rate(path: str, until: float, first: float, **kw):
@@ -193,4 +217,45 @@ def cmd_repose(args: argparse.Namespace) -> int:
         print(f"beads on the wall below the flowing layer move at {res.wall_speed_ratio:.1%} of the wall's speed")
     for w in res.warnings:
         print(f"granflow: warning: {w}", file=sys.stderr)
+    return 0
+
+
+def cmd_heap(args: argparse.Namespace) -> int:
+    """Handler of ``granflow heap``: 0 with an angle or a "no heap" answer."""
+    from granflow.analysis.dumps import DumpSeries
+    from granflow.analysis.heap import NoHeap, heap_angle
+
+    if args.base_radius <= 0:
+        raise AnalysisError(f"--base-radius must be above 0, got {args.base_radius:g}")
+    if args.sectors < 3:
+        raise AnalysisError(f"--sectors must be at least 3, got {args.sectors}")
+    with DumpSeries(args.paths) as series:
+        n = len(series)
+        if not -n <= args.frame < n:
+            raise AnalysisError(f"--frame {args.frame}: the dump has {n} frame(s)")
+        k = args.frame % n
+        frame = next(iter(series.iter(k, k + 1)))
+    try:
+        h = heap_angle(frame, args.base_radius, tuple(args.center), args.base_z, args.diameter, args.sectors)
+    except NoHeap as e:
+        if args.json:
+            json.dump({"angle_deg": None, "no_heap": e.shape, "n_heap": e.n_on_base, "timestep": frame.timestep,
+                       "note": str(e)}, sys.stdout, indent=2)
+            print()
+        else:
+            print(f"heap: frame at timestep {frame.timestep}: no heap: {e.n_on_base} beads on the base, {e.shape}")
+            print(f"granflow: warning: {e}", file=sys.stderr)
+        return 0
+    if args.json:
+        json.dump({**h.to_dict(), "timestep": frame.timestep}, sys.stdout, indent=2)
+        print()
+        return 0
+    print(f"heap: frame at timestep {frame.timestep}, axis at ({args.center[0]:g}, {args.center[1]:g}) m, "
+          f"base top at z = {args.base_z:g} m, {h.n_heap} beads on the base (d = {h.diameter_m * 1e3:.3g} mm)")
+    se = "n/a" if h.angle_stderr_deg is None else f"{h.angle_stderr_deg:.2f}"
+    print(f"static angle of repose: {h.angle_deg:.2f} +/- {se} deg over {len(h.per_sector_deg)} sectors "
+          f"(one line through all: {h.angle_fit_deg:.2f} deg)")
+    lo, hi = h.fit_range_m
+    print(f"heap: {h.height_m * 1e3:.3g} mm high, foot at {h.foot_radius_m * 1e3:.3g} mm; flank fitted from "
+          f"{lo * 1e3:.3g} to {hi * 1e3:.3g} mm from the axis, {h.line_rms_d:.2f} d rms about its lines")
     return 0
