@@ -22,6 +22,7 @@ def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callab
     With ``skip_recorded`` (a results folder), points whose run a results file there recorded
     are not run again."""
     out = []
+    done = recorded_runs(skip_recorded) if skip_recorded is not None else {}
     for f in cal.predict:
         spec = load_sweep(f)
         base = copy.deepcopy(spec.base)
@@ -34,9 +35,7 @@ def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callab
         sweep = build_sweep(spec, out_root)
         sweep.write()
         todo = sweep.todo()
-        if skip_recorded is not None:
-            done = recorded_runs(skip_recorded)
-            todo = [p for p in todo if p.run_dir.name not in done]
+        todo = [p for p in todo if p.run_dir.name not in done]
         if todo and runner(sweep, todo):
             raise KeyboardInterrupt
         sweep.collect()

@@ -156,5 +156,5 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"{sweep.summary()}; table: {len(table)} rows", flush=True)
         if not res.followed:
             return 130
-    return 0 if all(s == "done" for t, s in sweep.statuses().items()
-                    if not (args.skip_recorded and f"{t:04d}" in recorded)) else 1
+    left_out = {p.index for p in sweep.points if p.tag in recorded} if args.skip_recorded else set()
+    return 0 if all(s == "done" for i, s in sweep.statuses().items() if i not in left_out) else 1

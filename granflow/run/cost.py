@@ -8,6 +8,7 @@ Low-Fr drums are slow in rotation and a large bed is slow per step; ``granflow c
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import statistics
 from dataclasses import dataclass
@@ -43,10 +44,15 @@ def core_hours(particle_steps: float, rate: Rate) -> float:
     return particle_steps / rate.per_core_s / 3600.0
 
 
-def _median_rate(rates: dict[str, list[float]], kind: str | None) -> tuple[float, int, str | None] | None:
-    """Pure: the median of ``kind``'s rates where it has any, else of every kind's."""
+def _median_rate(rates: dict[str, list[float]], engine: str, kind: str | None, where: str) -> Rate | None:
+    """Pure: the median of ``kind``'s rates where it has any, else of every kind's; ``where``
+    completes the source ("finished <engine kind> run(s) ...")."""
     chosen = rates.get(kind or "") or [r for rs in rates.values() for r in rs]
-    return (statistics.median(chosen), len(chosen), kind if kind in rates else None) if chosen else None
+    if not chosen:
+        return None
+    of = kind if kind in rates else None
+    return Rate(statistics.median(chosen), len(chosen), of, f"{engine} {of} run(s) {where}" if of
+                else f"{engine} run(s) {where}")
 
 
 def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate | None:
@@ -65,11 +71,8 @@ def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate
             continue
         if work(n, steps) >= MIN_WORK:
             rates.setdefault(str(m.get("kind")), []).append(work(n, steps) / cpu)
-    got = _median_rate(rates, kind)
-    if got is None:
-        return None
-    which = f"{engine} {got[2]}" if got[2] else engine
-    return Rate(*got, source=f"finished {which} run(s) in {runs_root}")
+    rate = _median_rate(rates, engine, kind, f"in {runs_root}")
+    return None if rate is None else dataclasses.replace(rate, source="finished " + rate.source)
 
 
 def recorded_rate(results_dir: Path, engine: str, kind: str | None = None) -> Rate | None:
@@ -89,11 +92,7 @@ def recorded_rate(results_dir: Path, engine: str, kind: str | None = None) -> Ra
         seen.add(name)
         if cpu > 0 and work(n, steps) >= MIN_WORK:
             rates.setdefault(str(r.get("kind")), []).append(work(n, steps) / cpu)
-    got = _median_rate(rates, kind)
-    if got is None:
-        return None
-    which = f"{engine} {got[2]}" if got[2] else engine
-    return Rate(*got, source=f"{which} run(s) recorded in {results_dir}, on the machine that made them")
+    return _median_rate(rates, engine, kind, f"recorded in {results_dir}, on the machine that made them")
 
 
 def rate_for(runs_root: Path, engine: str, kind: str | None = None,
