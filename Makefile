@@ -113,11 +113,12 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, the e
 	$(GRANFLOW) sweep $(VALIDATION)/drum_rolling.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endlining.yaml --out $(RUNS) --jobs 2
 
-pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts (~1.2 + 1.5 + 0.6 + 1.3 core-hours)
+pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights (~1.2 + 1.5 + 0.6 + 1.3 + 0.1 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2
 	$(GRANFLOW) sweep $(VALIDATION)/pile_lift.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/pile_pour.yaml --out $(RUNS) --jobs 2
 
 calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~12 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
@@ -133,6 +134,6 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/drum_plates.yaml $(VALIDATION)/drum_rolling.yaml \
 	  $(VALIDATION)/drum_endlining.yaml \
 	  $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml $(VALIDATION)/pile_grains.yaml \
-	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
+	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/pile_pour.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
 	  $(or $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*),$(wildcard validation/results/drum-prediction-calibrated-pile-mu-*.json)) \
 	  --runs $(RUNS) --allow-incomplete -o validation/report --results validation/results

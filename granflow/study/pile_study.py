@@ -105,7 +105,7 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
     for r in no_heap:  # a set-up that makes no heap is an answer too: shown, not compared
         res = r.results
         rows.append([r.label, _setup(r), fmt_num(_dig(r.scene, "material.rolling_friction"), ".3g"), "1",
-                     "no heap", "", "", "n/a", f"{res.get('n_heap')} / {res.get('n_poured')}", "", "",
+                     f"no heap ({res['no_heap']})" if res.get("no_heap") else "no heap", "", "", "n/a", f"{res.get('n_heap')} / {res.get('n_poured')}", "", "",
                      fmt_num((engine_core_s(r) or 0.0) / 3600, ".3f")])
     if rows:
         st.tables.append(Table(
