@@ -83,7 +83,10 @@ def test_a_fresh_clone_times_a_scene_by_the_runs_the_results_files_recorded(tmp_
     empty.mkdir()
     rate = rate_for(empty, "liggghts", "tumbler", results)
     assert figures(rate) == (2e6, 3, "tumbler") and "recorded in" in rate.source and "machine that made" in rate.source
-    fake_run(empty, "here", cpu=100.0)  # this machine's own finished run comes first
+    fake_run(empty, "heap", kind="pile", cpu=10.0)  # this machine's run of another kind: the recorded drums first
+    assert figures(rate_for(empty, "liggghts", "tumbler", results)) == (2e6, 3, "tumbler")
+    assert figures(rate_for(empty, "liggghts", "hopper", results)) == (1e8, 1, None)  # no hopper anywhere
+    fake_run(empty, "here", cpu=100.0)  # this machine's own finished drum comes first
     assert figures(rate_for(empty, "liggghts", "tumbler", results)) == (1e7, 1, "tumbler")
 
 

@@ -44,10 +44,11 @@ def core_hours(particle_steps: float, rate: Rate) -> float:
     return particle_steps / rate.per_core_s / 3600.0
 
 
-def _median_rate(rates: dict[str, list[float]], engine: str, kind: str | None, where: str) -> Rate | None:
-    """Pure: the median of ``kind``'s rates where it has any, else of every kind's; ``where``
-    completes the source ("finished <engine kind> run(s) ...")."""
-    chosen = rates.get(kind or "") or [r for rs in rates.values() for r in rs]
+def _median_rate(rates: dict[str, list[float]], engine: str, kind: str | None, where: str,
+                 any_kind: bool = True) -> Rate | None:
+    """Pure: the median of ``kind``'s rates where it has any, else (``any_kind``) of every kind's;
+    ``where`` completes the source ("finished <engine kind> run(s) ...")."""
+    chosen = rates.get(kind or "") or ([r for rs in rates.values() for r in rs] if any_kind or not kind else [])
     if not chosen:
         return None
     of = kind if kind in rates else None
@@ -55,10 +56,10 @@ def _median_rate(rates: dict[str, list[float]], engine: str, kind: str | None, w
                 else f"{engine} run(s) {where}")
 
 
-def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate | None:
+def measured_rate(runs_root: Path, engine: str, kind: str | None = None, any_kind: bool = True) -> Rate | None:
     """The rate of the finished one-rank ``engine`` runs under ``runs_root`` heavier than
     MIN_WORK (their particles x steps over their engine CPU seconds), of experiment ``kind``
-    where there are any, else of every kind; None where there is none."""
+    where there are any, else (``any_kind``) of every kind; None where there is none."""
     rates: dict[str, list[float]] = {}
     for manifest in sorted(Path(runs_root).glob(f"*/{rundir.MANIFEST}")):
         try:
@@ -71,11 +72,11 @@ def measured_rate(runs_root: Path, engine: str, kind: str | None = None) -> Rate
             continue
         if work(n, steps) >= MIN_WORK:
             rates.setdefault(str(m.get("kind")), []).append(work(n, steps) / cpu)
-    rate = _median_rate(rates, engine, kind, f"in {runs_root}")
+    rate = _median_rate(rates, engine, kind, f"in {runs_root}", any_kind)
     return None if rate is None else dataclasses.replace(rate, source="finished " + rate.source)
 
 
-def recorded_rate(results_dir: Path, engine: str, kind: str | None = None) -> Rate | None:
+def recorded_rate(results_dir: Path, engine: str, kind: str | None = None, any_kind: bool = True) -> Rate | None:
     """The rate of the one-rank ``engine`` runs that the results files in ``results_dir``
     recorded with their engine CPU time (``cost_measure: cpu``; wall time x ranks is not a CPU
     measurement), each run once, as ``measured_rate`` chooses them; None where there is none.
@@ -92,18 +93,24 @@ def recorded_rate(results_dir: Path, engine: str, kind: str | None = None) -> Ra
         seen.add(name)
         if cpu > 0 and work(n, steps) >= MIN_WORK:
             rates.setdefault(str(r.get("kind")), []).append(work(n, steps) / cpu)
-    return _median_rate(rates, engine, kind, f"recorded in {results_dir}, on the machine that made them")
+    return _median_rate(rates, engine, kind, f"recorded in {results_dir}, on the machine that made them", any_kind)
 
 
 def rate_for(runs_root: Path, engine: str, kind: str | None = None,
              results_dir: Path | None = None) -> Rate | None:
-    """This machine's rate (``measured_rate``), else the recorded one (``recorded_rate``, from
-    ``results_dir`` or the committed results files); None where neither has a run."""
-    rate = measured_rate(runs_root, engine, kind)
-    if rate is None:
-        results_dir = results_dir or paths.results_dir()
-        rate = recorded_rate(results_dir, engine, kind) if results_dir is not None else None
-    return rate
+    """The rate a scene of ``engine`` and ``kind`` is timed by: this machine's runs of that kind
+    (``measured_rate``), else the recorded ones of that kind (``recorded_rate``, from
+    ``results_dir`` or the committed results files), else this machine's runs of any kind, else
+    the recorded ones; None where there is none. A kind's own runs come first: a heap of scattered
+    beads steps faster per particle than a packed drum."""
+    results_dir = results_dir or paths.results_dir()
+    for any_kind in (False, True):
+        rate = measured_rate(runs_root, engine, kind, any_kind)
+        if rate is None and results_dir is not None:
+            rate = recorded_rate(results_dir, engine, kind, any_kind)
+        if rate is not None:
+            return rate
+    return None
 
 
 def counted_steps(scene: Any, plan: Any) -> tuple[int, str]:
