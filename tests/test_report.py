@@ -462,7 +462,29 @@ def test_a_calibrated_drum_is_shown_beside_the_nominal_one():
     table = next(t for t in st.tables if t.title.startswith("The same drums at another rolling friction"))
     row = table.rows[0]
     assert "36.5" in row[2] and "mu_r 0.14" in row[2] and "33" in row[3] and "drum-reference" in row[3]
-    assert row[4].startswith("41.4")
+    assert row[4].startswith("+3.50") and row[5].startswith("41.4")
+
+
+@pytest.mark.parametrize("key, values, label", [
+    ("friction", (0.16, 0.35), "sliding friction"),  # the pile-calibrated friction beside the stated one
+    ("youngs_modulus", (7e7, 7e6), "Young's modulus"),  # a softer drum beside the stated stiffness
+])
+def test_a_drum_differing_in_one_material_key_is_shown_beside_the_same_drum(key, values, label):
+    from granflow.study import reference
+
+    nominal = _drum(0, 1e-2, 1.0, 33.0)
+    nominal.scene["material"] = {"rolling_friction": 0.09, key: values[0]}
+    nominal.study = "drum-reference"
+    other = _drum(1, 1e-2, 1.0, 33.2)
+    other.scene["material"] = {"rolling_friction": 0.09, key: values[1]}
+    other.study = "drum-other"
+    elsewhere = _drum(2, 1e-2, 1.0, 30.0)  # differs in two keys: not the same drum
+    elsewhere.scene["material"] = {"rolling_friction": 0.2, key: values[0]}
+    st = drum_study.tumbler_study("other", "test", [other], reference.load_drum_reference(),
+                                  [nominal, other, elsewhere])
+    table = next(t for t in st.tables if t.title == f"The same drums at another {label}")
+    assert len(table.rows) == 1 and "drum-reference" in table.rows[0][3] and table.rows[0][4].startswith("+0.20")
+    assert not any(t.title.startswith("The same drums at another rolling") for t in st.tables)
 
 
 def test_each_study_writes_its_results_file_and_others_keep_theirs(tiny_runs, tiny_report, tmp_path):

@@ -377,5 +377,10 @@ def test_drum_setup_label_names_what_tells_two_drums_apart():
     assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i, dt = 20% t_R"
     scene["run"] = {"timestep": 5e-6}
     assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i, dt = 5 us"
+    scene["run"], scene["material"]["youngs_modulus"] = {}, 7e7  # the reference's own stiffness: not named
+    assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i"
+    scene["material"]["youngs_modulus"] = 7e6
+    assert setup_label(scene) == "rough plates, L = 5 d, lined, mu_r on R_i, E = 7 MPa"
+    del scene["material"]["youngs_modulus"]
     scene["geometry"]["end_lining"] = "beads"
     assert setup_label(scene).startswith("plates lined with beads, L = 5 d, lined")

@@ -25,6 +25,9 @@ ENDWALL_KEYS = ("geometry.length", "geometry.end_walls")
 #: the reference drum's time step as a fraction of the Rayleigh time (drum_base.yaml): a drum
 #: run at another step says so in its label
 LABEL_DT_FRACTION = 0.8
+#: the reference drum's Young's modulus [Pa] (drum_base.yaml, the reference's own): a drum run
+#: softer or stiffer says so in its label
+LABEL_E = 7.0e7
 
 
 def scene_key(scene: dict[str, Any], drop: Iterable[str]) -> str:
@@ -76,6 +79,8 @@ def setup_label(scene: dict[str, Any]) -> str:
         parts.append(str(scene["engine"]))
     if mat.get("rolling_radius") == "particle":
         parts.append("mu_r on R_i")
+    if mat.get("youngs_modulus") not in (None, LABEL_E):
+        parts.append(f"E = {float(mat['youngs_modulus']) / 1e6:.3g} MPa")
     run = scene.get("run") or {}
     if run.get("timestep"):
         parts.append(f"dt = {float(run['timestep']) * 1e6:.3g} us")

@@ -51,7 +51,7 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: DrumRefere
     # reference's set-up is compared with the reference
     _reference(st, [p for p in pts if id(p) not in in_series], ref)
     _collapse(st, pts, ref)
-    others = _other_rolling(st, pts, everything or [], scatter, ref)
+    others = _other_material(st, pts, everything or [], scatter, ref)
     if recs:
         st.tables.append(_setup_table(recs, ref.setup))
     if pts:
@@ -63,41 +63,59 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: DrumRefere
     return st
 
 
-def _other_rolling(st: Study, pts: list[Point], everything: Sequence[RunRecord], scatter: Any,
-                   ref: DrumReference) -> list[Point]:
-    """The same drums elsewhere in the report at another rolling friction (a calibrated value
-    beside the nominal one): a table beside the reference; the points, for the figure."""
+#: material keys a drum of this study may differ in from the same drum elsewhere in the report
+#: (a calibrated friction beside the nominal one, a softer drum beside the stated stiffness):
+#: key -> (what it is called, its symbol, its unit's scale, its unit)
+COMPARED_KEYS = {"material.rolling_friction": ("rolling friction", "mu_r", 1.0, ""),
+                 "material.friction": ("sliding friction", "mu_s", 1.0, ""),
+                 "material.youngs_modulus": ("Young's modulus", "E", 1e-6, " MPa")}
+
+
+def _other_material(st: Study, pts: list[Point], everything: Sequence[RunRecord], scatter: Any,
+                    ref: DrumReference) -> list[Point]:
+    """The same drums elsewhere in the report that differ in one of ``COMPARED_KEYS`` (and their
+    fills): a table per key, with the difference and its error beside the reference; the
+    points, for the figure."""
     mine = {str(r.run_dir.resolve()) for p in pts for r in p.records}
     rest = [r for r in everything if r.kind == "tumbler" and str(r.run_dir.resolve()) not in mine]
     if not rest or not pts:
         return []
     theirs = points(rest, scatter)
-    key = lambda p: (scene_key(p.first.scene, FILL_KEYS + ("material.rolling_friction",)), round(p.froude, 12))
-    by_key = {}
-    for q in theirs:
-        by_key.setdefault(key(q), []).append(q)
-    rows, shown = [], []
-    for p in pts:
-        for q in by_key.get(key(p), []):
-            mu_p = (p.first.scene.get("material") or {}).get("rolling_friction")
-            mu_q = (q.first.scene.get("material") or {}).get("rolling_friction")
-            if mu_p == mu_q:
-                continue
-            try:
-                ra, re = dm.reference_angle_at(p.froude, ref.froude, ref.angle_deg, ref.angle_err_deg)
-            except Exception:  # noqa: BLE001 (outside the reference's range)
-                ra, re = None, None
-            rows.append([fmt_num(p.froude, ".3g"), fmt_num(p.gravity_g, ".3g"),
-                         f"{pm(p.angle_deg, p.error_deg, '.3g')} (mu_r {fmt_num(mu_p, '.3g')})",
-                         f"{pm(q.angle_deg, q.error_deg, '.3g')} (mu_r {fmt_num(mu_q, '.3g')}; {q.first.study})",
-                         pm(ra, re, ".3g")])
-            shown.append(q)
-    if rows:
-        st.tables.append(Table("The same drums at another rolling friction",
-                               ["Fr", "g [g0]", "this study [deg]", "elsewhere in the report [deg]",
-                                "reference [deg]"], rows,
-                               "Runs of the same drum that differ only in material.rolling_friction (and their fills): "
-                               "a calibrated value beside the nominal one, each against the reference."))
+    shown: list[Point] = []
+    for dotted, (what, symbol, scale, unit) in COMPARED_KEYS.items():
+        key = lambda p: (scene_key(p.first.scene, FILL_KEYS + (dotted,)), round(p.froude, 12))
+        by_key: dict[Any, list[Point]] = {}
+        for q in theirs:
+            by_key.setdefault(key(q), []).append(q)
+        section, name = dotted.split(".")
+        value = lambda p: (p.first.scene.get(section) or {}).get(name)
+        rows = []
+        for p in pts:
+            for q in by_key.get(key(p), []):
+                if value(p) == value(q):
+                    continue
+                try:
+                    ra, re = dm.reference_angle_at(p.froude, ref.froude, ref.angle_deg, ref.angle_err_deg)
+                except Exception:  # noqa: BLE001 (outside the reference's range)
+                    ra, re = None, None
+                here = lambda v: f"{symbol} " + fmt_num(None if v is None else float(v) * scale, ".3g") + unit
+                diff = p.angle_deg - q.angle_deg
+                sigma = (None if p.error_deg is None or q.error_deg is None
+                         else (p.error_deg ** 2 + q.error_deg ** 2) ** 0.5)
+                rows.append([fmt_num(p.froude, ".3g"), fmt_num(p.gravity_g, ".3g"),
+                             f"{pm(p.angle_deg, p.error_deg, '.3g')} ({here(value(p))})",
+                             f"{pm(q.angle_deg, q.error_deg, '.3g')} ({here(value(q))}; {q.first.study})",
+                             f"{diff:+.2f}" + ("" if sigma is None else f" ± {sigma:.2f}"
+                                                + (" (within its error)" if abs(diff) <= sigma else "")),
+                             pm(ra, re, ".3g")])
+                if q not in shown:
+                    shown.append(q)
+        if rows:
+            st.tables.append(Table(f"The same drums at another {what}",
+                                   ["Fr", "g [g0]", "this study [deg]", "elsewhere in the report [deg]",
+                                    "difference ± sigma [deg]", "reference [deg]"], rows,
+                                   f"Runs of the same drum that differ only in {dotted} (and their fills), each "
+                                   "against the reference; sigma combines both errors, the fill scatter counted."))
     return shown
 
 
