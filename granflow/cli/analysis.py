@@ -97,7 +97,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Static angle of repose [deg] of a heap standing on a horizontal base about a vertical "
                     "(z) axis, from one dump frame (the last by default): the highest bead top of each column "
                     "of a grid one diameter wide, a line fitted to the flank in each of 16 sectors of azimuth "
-                    "between 25%% and 70%% of the foot's radius; the angle is the sectors' mean, its error their "
+                    "between 25 and 70 percent of the foot's radius; the angle is the sectors' mean, its error their "
                     "spread over sqrt(sectors). Beads that make no heap (scattered, a flat layer, a ring) are "
                     "said to, with no angle.",
         epilog="example: granflow heap runs/pile-*/heap.dump --base-radius 0.02")
