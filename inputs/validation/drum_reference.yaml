@@ -12,8 +12,9 @@
 # benchmarks/results/drum_ranks.md; two ranks gain only 7 %); fill and settle about 0.3 s):
 #   Fr 0.1    1.1 s a turn    ~ 1.3 h      Fr 5e-2  1.55 s    ~ 1.8 h
 #   Fr 1e-2   3.5 s           ~ 3.6 h      at 5 g ~ 1.8 h, at 25 g ~ 1 h
-#   Fr 1e-3   11 s            ~ 5.5 h      Fr 1e-4  35 s      ~ 17 h
-#   in all ~ 32 core-hours (the first estimate, 13, took a smaller drum's rate).
+#   Fr 1e-3   11 s            ~ 5.5 h      Fr 1e-4  35 s      ~ 17 h     (at 70 MPa)
+#   in all ~ 32 core-hours (the first estimate, 13, took a smaller drum's rate). Fr 1e-3 and
+#   1e-4 run at 7 MPa (below): ~1.3 and ~4 core-hours (granflow sweep --dry-run).
 name: drum-reference
 description: the reference drum (Sunday et al. 2020) against Froude number at 1 g, and at 5 and 25 g at Fr 1e-2
 base: drum_base.yaml
@@ -24,7 +25,12 @@ points:
   - {geometry.froude: 1.0e-2, gravity: 5.0, run.seed: 107}
   - {geometry.froude: 5.0e-2, run.seed: 105}
   - {geometry.froude: 1.0e-2, run.seed: 101}
-  - {geometry.froude: 1.0e-3, run.seed: 103, run.rotate.spinup_turns: 0.25, run.rotate.duration_turns: 0.25}
-  - {geometry.froude: 1.0e-4, run.seed: 104, run.rotate.spinup_turns: 0.25, run.rotate.duration_turns: 0.25}
+  # the slow points at 7 MPa, ten times softer than the reference's 70 MPa (the time step 3.16x
+  # longer): drum_soft.yaml measured that the softer drum reads the same angle at Fr 0.1 and at
+  # Fr 1e-2 / 5 g, within the errors (docs/validation.md)
+  - {geometry.froude: 1.0e-3, run.seed: 103, run.rotate.spinup_turns: 0.25, run.rotate.duration_turns: 0.25,
+     material.youngs_modulus: 7.0e+6}
+  - {geometry.froude: 1.0e-4, run.seed: 104, run.rotate.spinup_turns: 0.25, run.rotate.duration_turns: 0.25,
+     material.youngs_modulus: 7.0e+6}
 slurm:
   time: "12:00:00"
