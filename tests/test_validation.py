@@ -384,3 +384,24 @@ def test_drum_setup_label_names_what_tells_two_drums_apart():
     del scene["material"]["youngs_modulus"]
     scene["geometry"]["end_lining"] = "beads"
     assert setup_label(scene).startswith("plates lined with beads, L = 5 d, lined")
+
+
+def test_a_recorded_drum_and_todays_run_of_the_same_scene_compare_equal():
+    """A results file written before an option existed (no geometry.end_lining, no run.heap)
+    holds the same drum as today's run of that scene, which spells the new options at their
+    defaults: the report pairs them (a softer or calibrated drum beside the recorded one); a
+    new option set to something else keeps them apart."""
+    import copy
+
+    import yaml
+
+    from granflow.scene.loading import scene_from_dict
+    from granflow.study.drum_points import FILL_KEYS, scene_key
+
+    root = Path(__file__).resolve().parent.parent / "inputs" / "validation"
+    today = scene_from_dict(yaml.safe_load((root / "drum_base.yaml").read_text()), root).model_dump(mode="json")
+    older = copy.deepcopy(today)
+    del older["geometry"]["end_lining"], older["run"]["heap"]
+    assert scene_key(older, FILL_KEYS) == scene_key(today, FILL_KEYS)
+    today["geometry"]["end_lining"] = "beads"
+    assert scene_key(older, FILL_KEYS) != scene_key(today, FILL_KEYS)

@@ -5,8 +5,10 @@ at several g, the same drum with other end plates). Angles in degrees, lengths i
 
 from __future__ import annotations
 
+import functools
 import json
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence
 
@@ -30,13 +32,31 @@ LABEL_DT_FRACTION = 0.8
 LABEL_E = 7.0e7
 
 
+@functools.lru_cache(maxsize=4096)
+def _comparable(blob: str) -> str:
+    """Pure: a scene (as JSON) read by this granflow's scene model, every default filled, so that
+    runs written by different granflow versions (an option added since, missing from the older
+    run's scene) compare equal where they are the same scene; the scene as given where this
+    granflow cannot read it."""
+    data = json.loads(blob)
+    try:
+        from granflow.scene.loading import scene_from_dict
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            data = scene_from_dict(data, source="a recorded scene").model_dump(mode="json")
+    except Exception:  # noqa: BLE001 (another granflow's scene: compared as written)
+        pass
+    return json.dumps(data, sort_keys=True)
+
+
 def scene_key(scene: dict[str, Any], drop: Iterable[str]) -> str:
-    """Pure: the scene (a scene.yaml dict) without the dotted keys ``drop``, as canonical JSON.
-    The run options of the other kinds' phases are left out too: they do nothing for this
-    scene, and runs written by different granflow versions spell their defaults differently
-    (a drum's ``run.discharge.frames`` null in one, false in the next)."""
-    data = json.loads(json.dumps(scene, default=str))
-    own = kinds.KINDS.get(str((data.get("geometry") or {}).get("kind")))
+    """Pure: the scene (a scene.yaml dict) without the dotted keys ``drop``, as canonical JSON
+    (``_comparable``). The run options of the other kinds' phases are left out too: they do
+    nothing for this scene, and runs written by different granflow versions spell their
+    defaults differently (a drum's ``run.discharge.frames`` null in one, false in the next)."""
+    data = json.loads(_comparable(json.dumps(scene, default=str, sort_keys=True)))
+    own = kinds.KINDS.get(str((scene.get("geometry") or {}).get("kind")))
     others = [k.phase_key for k in kinds.KINDS.values() if own is not None and k is not own]
     for dotted in [*drop, *(f"run.{key}" for key in others)]:
         *path, last = dotted.split(".")
