@@ -11,6 +11,9 @@ NP    ?= 1
 # PROFILE= runs the default scenes exactly as written
 PROFILE ?= fast
 PROFILE_ARG := $(if $(PROFILE),--profile $(PROFILE))
+# extra options of the studies' sweeps, e.g. SWEEP_FLAGS=--skip-recorded on a fresh clone: only
+# the points that validation/results/ does not already hold are run
+SWEEP_FLAGS ?=
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 
@@ -99,27 +102,27 @@ clean: ## remove run directories and the mesh cache (keeps .venv)
 VALIDATION := inputs/validation
 
 hopper: setup ## Beverloo study: flat silo at 5 orifices, a conical variant, the five orifices again without rolling friction (~1 h 40 min on 2 cores)
-	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo.yaml --out $(RUNS)
-	$(GRANFLOW) sweep $(VALIDATION)/hopper_conical.yaml --out $(RUNS)
-	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo_no_rolling.yaml --out $(RUNS)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo.yaml --out $(RUNS) $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_conical.yaml --out $(RUNS) $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/hopper_beverloo_no_rolling.yaml --out $(RUNS) $(SWEEP_FLAGS)
 
 tumbler: setup ## the earlier, coarsened drum study: angle against Fr 1e-4..0.1 and at 1, 5, 25 g (~55 min on 2 cores)
-	$(GRANFLOW) sweep $(VALIDATION)/tumbler_froude.yaml --out $(RUNS)
+	$(GRANFLOW) sweep $(VALIDATION)/tumbler_froude.yaml --out $(RUNS) $(SWEEP_FLAGS)
 
 drum: setup ## the reference drum (issue 18): the series against Fr and g, the end-wall study, the plates at 0.16 (and at the first author's time step), the reference code's rolling torque on LAMMPS, end plates lined with beads, the drum ten times softer (~45 core-hours on one core each; see the sweep files)
-	$(GRANFLOW) sweep $(VALIDATION)/drum_reference.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/drum_plates.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/drum_rolling.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/drum_endlining.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/drum_soft.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/drum_reference.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/drum_plates.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/drum_rolling.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/drum_endlining.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/drum_soft.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
 pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights (~1.2 + 1.5 + 0.6 + 1.3 + 0.1 core-hours)
-	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/pile_lift.yaml --out $(RUNS) --jobs 2
-	$(GRANFLOW) sweep $(VALIDATION)/pile_pour.yaml --out $(RUNS) --jobs 2
+	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/pile_lift.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/pile_pour.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
 calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~12 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
