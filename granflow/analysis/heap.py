@@ -40,6 +40,8 @@ HOLE_D = 1.0
 #: a surface that falls less (or rises: a ring) cannot be told from its own roughness
 #: (a few tenths of a diameter) and is no heap
 MIN_DROP_D = 1.0
+#: what beads that stand no higher than 1.5 d make instead of a heap (``NoHeap.shape``)
+SCATTERED = "scattered, none stacked more than 1.5 diameters high"
 
 
 class NoHeap(AnalysisError):
@@ -106,8 +108,7 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     if tall.size == 0:
         raise NoHeap(f"{frame.source}: no heap: none of the {int(on.sum())} beads on the base stands more than "
                      "1.5 bead diameters high (they lie scattered, as elastic beads poured from a height do): "
-                     "there is no flank to measure", int(on.sum()),
-                     "scattered, none stacked more than 1.5 diameters high")
+                     "there is no flank to measure", int(on.sum()), SCATTERED)
     foot = min(base_radius, float(np.percentile(tall, 98)) + 0.5 * d) if tall.size else base_radius
     sel = (col_rho >= inner * foot) & (col_rho <= outer * foot)
     if (outer - inner) * foot < 3 * d:

@@ -34,8 +34,7 @@ def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callab
                                                + ")")
         sweep = build_sweep(spec, out_root)
         sweep.write()
-        todo = sweep.todo()
-        todo = [p for p in todo if p.run_dir.name not in done]
+        todo = [p for p in sweep.todo() if p.run_dir.name not in done]
         if todo and runner(sweep, todo):
             raise KeyboardInterrupt
         sweep.collect()

@@ -265,8 +265,10 @@ class PileKind(Kind):
     def headline(self, results: dict[str, Any]) -> str:
         a, e = results.get("angle_deg"), results.get("angle_stderr_deg")
         if a is None:
+            from granflow.analysis.heap import SCATTERED
+
             return (f"no heap: {results.get('n_heap', '?')} of {results.get('n_poured')} beads stayed on the base, "
-                    + results.get("no_heap", "scattered, none stacked more than 1.5 diameters high"))
+                    + results.get("no_heap", SCATTERED))  # results written before the shape was given
         return (f"static angle of repose {a:.2f} +/- {e or 0:.2f} deg ({results.get('n_heap')} of "
                 f"{results.get('n_poured')} beads on the base)")
 

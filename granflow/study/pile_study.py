@@ -65,10 +65,10 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
     no_heap: list[RunRecord] = []
     for r in recs:
         if r.results.get("angle_deg") is None:
+            said = r.results.get("regime") == "no heap"  # an answer: a row of its own
             st.notes.append(f"{r.label} ({_setup(r)}): " + (r.results.get("note") or "no angle in results.json")
-                            + ("; a row of its own, with no angle" if r.results.get("regime") == "no heap"
-                               else "; left out"))
-            if r.results.get("regime") == "no heap":
+                            + ("; a row of its own, with no angle" if said else "; left out"))
+            if said:
                 no_heap.append(r)
             continue
         groups.setdefault(scene_key(r.scene, FILL_KEYS), []).append(r)
@@ -105,7 +105,8 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
     for r in no_heap:  # a set-up that makes no heap is an answer too: shown, not compared
         res = r.results
         rows.append([r.label, _setup(r), fmt_num(_dig(r.scene, "material.rolling_friction"), ".3g"), "1",
-                     f"no heap ({res['no_heap']})" if res.get("no_heap") else "no heap", "", "", "n/a", f"{res.get('n_heap')} / {res.get('n_poured')}", "", "",
+                     f"no heap ({res['no_heap']})" if res.get("no_heap") else "no heap", "", "", "n/a",
+                     f"{res.get('n_heap')} / {res.get('n_poured')}", "", "",
                      fmt_num((engine_core_s(r) or 0.0) / 3600, ".3f")])
     if rows:
         st.tables.append(Table(

@@ -13,6 +13,7 @@ import numpy as np
 import yaml
 
 from granflow.analysis.dumps import read_frames
+from granflow.analysis.heap import SCATTERED
 from granflow.kinds.pile import HEAP
 from granflow.run import rundir
 
@@ -48,16 +49,15 @@ def picture(run_dir: Path) -> Any:
                       label="fitted flank" if sgn > 0 else None)
     side.set_aspect("equal")
     side.set_xlim(-1.1e3 * rb, 1.1e3 * rb)
-    on_base = (z > -0.5 * d) & (np.hypot(x, y) <= rb + d)
-    height = res.get("height_m") or (float((z[on_base] + r[on_base]).max()) if on_base.any() else d)
+    rho = np.hypot(x, y)
+    on = (z > -0.5 * d) & (rho <= rb + d)  # the beads on the base, as the reading takes them
+    height = res.get("height_m") or (float((z[on] + r[on]).max()) if on.any() else d)
     side.set_ylim(-2e3 * d, 1e3 * (height + 3 * d))
     side.set_xlabel("x [mm]")
     side.set_ylabel("z [mm] (base at 0)")
     side.set_title(f"a slab 4 d thick through the axis; {res['n_heap']} of {res['n_poured']} beads on the base",
                    fontsize=9)
     side.legend(fontsize=7, loc="upper right")
-    rho = np.hypot(x, y)
-    on = (z > -0.5 * d) & (rho <= rb + d)
     cell = np.floor(np.column_stack([x[on], y[on]]) / d).astype(np.int64)
     keys, inv = np.unique(cell, axis=0, return_inverse=True)
     top = np.full(len(keys), -np.inf)
@@ -80,7 +80,7 @@ def picture(run_dir: Path) -> Any:
     else:
         prof.set_title("profile over all sectors: no flank to fit", fontsize=9)
         fig.suptitle(f"{scene.get('name', '')}: no heap; the beads lie "
-                     + res.get("no_heap", "scattered, none stacked more than 1.5 diameters high"), fontsize=10)
+                     + res.get("no_heap", SCATTERED), fontsize=10)
     return fig
 
 
