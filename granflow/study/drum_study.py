@@ -6,6 +6,7 @@ error of single fills (:mod:`.drum_points`)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
 
 from . import drum as dm
@@ -83,33 +84,9 @@ def _other_material(st: Study, pts: list[Point], everything: Sequence[RunRecord]
     theirs = points(rest, scatter)
     shown: list[Point] = []
     for dotted, (what, symbol, scale, unit) in COMPARED_KEYS.items():
-        key = lambda p: (scene_key(p.first.scene, FILL_KEYS + (dotted,)), round(p.froude, 12))
-        by_key: dict[Any, list[Point]] = {}
-        for q in theirs:
-            by_key.setdefault(key(q), []).append(q)
-        section, name = dotted.split(".")
-        value = lambda p: (p.first.scene.get(section) or {}).get(name)
-        rows = []
-        for p in pts:
-            for q in by_key.get(key(p), []):
-                if value(p) == value(q):
-                    continue
-                try:
-                    ra, re = dm.reference_angle_at(p.froude, ref.froude, ref.angle_deg, ref.angle_err_deg)
-                except Exception:  # noqa: BLE001 (outside the reference's range)
-                    ra, re = None, None
-                here = lambda v: f"{symbol} " + fmt_num(None if v is None else float(v) * scale, ".3g") + unit
-                diff = p.angle_deg - q.angle_deg
-                sigma = (None if p.error_deg is None or q.error_deg is None
-                         else (p.error_deg ** 2 + q.error_deg ** 2) ** 0.5)
-                rows.append([fmt_num(p.froude, ".3g"), fmt_num(p.gravity_g, ".3g"),
-                             f"{pm(p.angle_deg, p.error_deg, '.3g')} ({here(value(p))})",
-                             f"{pm(q.angle_deg, q.error_deg, '.3g')} ({here(value(q))}; {q.first.study})",
-                             f"{diff:+.2f}" + ("" if sigma is None else f" ± {sigma:.2f}"
-                                                + (" (within its error)" if abs(diff) <= sigma else "")),
-                             pm(ra, re, ".3g")])
-                if q not in shown:
-                    shown.append(q)
+        rows, pairs = _beside(pts, theirs, dotted, lambda v: f"{symbol} " + fmt_num(
+            None if v is None else float(v) * scale, ".3g") + unit, ref)
+        shown += [q for q in pairs if q not in shown]
         if rows:
             st.tables.append(Table(f"The same drums at another {what}",
                                    ["Fr", "g [g0]", "this study [deg]", "elsewhere in the report [deg]",
@@ -117,6 +94,34 @@ def _other_material(st: Study, pts: list[Point], everything: Sequence[RunRecord]
                                    f"Runs of the same drum that differ only in {dotted} (and their fills), each "
                                    "against the reference; sigma combines both errors, the fill scatter counted."))
     return shown
+
+
+def _beside(pts: list[Point], theirs: list[Point], dotted: str, show: Any,
+            ref: DrumReference) -> tuple[list[list[str]], list[Point]]:
+    """Rows setting each of ``pts`` beside those of ``theirs`` that are the same drum at the same
+    Fr but for ``dotted`` (``show`` formats its value), and those points."""
+    key = lambda p: (scene_key(p.first.scene, FILL_KEYS + (dotted,)), round(p.froude, 12))
+    section, name = dotted.split(".")
+    value = lambda p: (p.first.scene.get(section) or {}).get(name)
+    by_key: dict[Any, list[Point]] = {}
+    for q in theirs:
+        by_key.setdefault(key(q), []).append(q)
+    rows, pairs = [], []
+    for p, q in ((p, q) for p in pts for q in by_key.get(key(p), []) if value(p) != value(q)):
+        try:
+            ra, re = dm.reference_angle_at(p.froude, ref.froude, ref.angle_deg, ref.angle_err_deg)
+        except Exception:  # noqa: BLE001 (outside the reference's range)
+            ra, re = None, None
+        diff = p.angle_deg - q.angle_deg
+        sigma = None if p.error_deg is None or q.error_deg is None else math.hypot(p.error_deg, q.error_deg)
+        rows.append([fmt_num(p.froude, ".3g"), fmt_num(p.gravity_g, ".3g"),
+                     f"{pm(p.angle_deg, p.error_deg, '.3g')} ({show(value(p))})",
+                     f"{pm(q.angle_deg, q.error_deg, '.3g')} ({show(value(q))}; {q.first.study})",
+                     f"{diff:+.2f}" + ("" if sigma is None else f" ± {sigma:.2f}"
+                                       + (" (within its error)" if abs(diff) <= sigma else "")),
+                     pm(ra, re, ".3g")])
+        pairs.append(q)
+    return rows, pairs
 
 
 def _cost_core_h(p: Point) -> float | None:
