@@ -124,7 +124,7 @@ pile: setup ## the pile study (issue 19): heaps of the drum reference's grains a
 	$(GRANFLOW) sweep $(VALIDATION)/pile_lift.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_pour.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
-calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~12 core-hours)
+calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~6 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile_friction.yaml --out $(RUNS) --predict
 
