@@ -8,7 +8,6 @@ Low-Fr drums are slow in rotation and a large bed is slow per step; ``granflow c
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import statistics
 from dataclasses import dataclass
@@ -44,22 +43,21 @@ def core_hours(particle_steps: float, rate: Rate) -> float:
     return particle_steps / rate.per_core_s / 3600.0
 
 
-def _median_rate(rates: dict[str, list[float]], engine: str, kind: str | None, where: str,
+def _median_rate(rates: dict[str, list[float]], engine: str, kind: str | None, lead: str, where: str,
                  any_kind: bool = True) -> Rate | None:
     """Pure: the median of ``kind``'s rates where it has any, else (``any_kind``) of every kind's;
-    ``where`` completes the source ("finished <engine kind> run(s) ...")."""
+    its source reads "<lead><engine> [kind] run(s) <where>"."""
     chosen = rates.get(kind or "") or ([r for rs in rates.values() for r in rs] if any_kind or not kind else [])
     if not chosen:
         return None
     of = kind if kind in rates else None
-    return Rate(statistics.median(chosen), len(chosen), of, f"{engine} {of} run(s) {where}" if of
-                else f"{engine} run(s) {where}")
+    return Rate(statistics.median(chosen), len(chosen), of, f"{lead}{engine} {of} run(s) {where}" if of
+                else f"{lead}{engine} run(s) {where}")
 
 
-def measured_rate(runs_root: Path, engine: str, kind: str | None = None, any_kind: bool = True) -> Rate | None:
-    """The rate of the finished one-rank ``engine`` runs under ``runs_root`` heavier than
-    MIN_WORK (their particles x steps over their engine CPU seconds), of experiment ``kind``
-    where there are any, else (``any_kind``) of every kind; None where there is none."""
+def _measured_rates(runs_root: Path, engine: str) -> dict[str, list[float]]:
+    """Particle-steps per engine CPU-second of the finished one-rank ``engine`` runs under
+    ``runs_root`` heavier than MIN_WORK, by experiment kind."""
     rates: dict[str, list[float]] = {}
     for manifest in sorted(Path(runs_root).glob(f"*/{rundir.MANIFEST}")):
         try:
@@ -72,15 +70,13 @@ def measured_rate(runs_root: Path, engine: str, kind: str | None = None, any_kin
             continue
         if work(n, steps) >= MIN_WORK:
             rates.setdefault(str(m.get("kind")), []).append(work(n, steps) / cpu)
-    rate = _median_rate(rates, engine, kind, f"in {runs_root}", any_kind)
-    return None if rate is None else dataclasses.replace(rate, source="finished " + rate.source)
+    return rates
 
 
-def recorded_rate(results_dir: Path, engine: str, kind: str | None = None, any_kind: bool = True) -> Rate | None:
-    """The rate of the one-rank ``engine`` runs that the results files in ``results_dir``
-    recorded with their engine CPU time (``cost_measure: cpu``; wall time x ranks is not a CPU
-    measurement), each run once, as ``measured_rate`` chooses them; None where there is none.
-    Those runs ran on the machine that wrote the files, not necessarily this one."""
+def _recorded_rates(results_dir: Path, engine: str) -> dict[str, list[float]]:
+    """The same of the one-rank ``engine`` runs the results files in ``results_dir`` recorded
+    with their engine CPU time (``cost_measure: cpu``; wall time x ranks is not a CPU
+    measurement), each run once."""
     rates: dict[str, list[float]] = {}
     seen: set[str] = set()
     for _, name, r in recorded.recorded_rows(results_dir):
@@ -93,23 +89,39 @@ def recorded_rate(results_dir: Path, engine: str, kind: str | None = None, any_k
         seen.add(name)
         if cpu > 0 and work(n, steps) >= MIN_WORK:
             rates.setdefault(str(r.get("kind")), []).append(work(n, steps) / cpu)
-    return _median_rate(rates, engine, kind, f"recorded in {results_dir}, on the machine that made them", any_kind)
+    return rates
+
+
+def measured_rate(runs_root: Path, engine: str, kind: str | None = None, any_kind: bool = True) -> Rate | None:
+    """The median rate of this machine's finished runs (``_measured_rates``), of experiment
+    ``kind`` where there are any, else (``any_kind``) of every kind; None where there is none."""
+    return _median_rate(_measured_rates(runs_root, engine), engine, kind, "finished ", f"in {runs_root}", any_kind)
+
+
+def recorded_rate(results_dir: Path, engine: str, kind: str | None = None, any_kind: bool = True) -> Rate | None:
+    """The median rate of the runs the results files recorded (``_recorded_rates``), chosen as
+    ``measured_rate`` chooses; those runs ran on the machine that wrote the files, not
+    necessarily this one."""
+    return _median_rate(_recorded_rates(results_dir, engine), engine, kind, "",
+                        f"recorded in {results_dir}, on the machine that made them", any_kind)
 
 
 def rate_for(runs_root: Path, engine: str, kind: str | None = None,
              results_dir: Path | None = None) -> Rate | None:
-    """The rate a scene of ``engine`` and ``kind`` is timed by: this machine's runs of that kind
-    (``measured_rate``), else the recorded ones of that kind (``recorded_rate``, from
-    ``results_dir`` or the committed results files), else this machine's runs of any kind, else
-    the recorded ones; None where there is none. A kind's own runs come first: a heap of scattered
-    beads steps faster per particle than a packed drum."""
+    """The rate a scene of ``engine`` and ``kind`` is timed by: this machine's runs of that kind,
+    else the recorded ones of that kind (from ``results_dir`` or the committed results files),
+    else this machine's runs of any kind, else the recorded ones; None where there is none. A
+    kind's own runs come first: a heap of scattered beads steps faster per particle than a packed
+    drum. Each folder is read once."""
     results_dir = results_dir or paths.results_dir()
+    here = (_measured_rates(runs_root, engine), "finished ", f"in {runs_root}")
+    there = ((_recorded_rates(results_dir, engine), "", f"recorded in {results_dir}, on the machine that made them")
+             if results_dir is not None else ({}, "", ""))
     for any_kind in (False, True):
-        rate = measured_rate(runs_root, engine, kind, any_kind)
-        if rate is None and results_dir is not None:
-            rate = recorded_rate(results_dir, engine, kind, any_kind)
-        if rate is not None:
-            return rate
+        for rates, lead, where in (here, there):
+            rate = _median_rate(rates, engine, kind, lead, where, any_kind)
+            if rate is not None:
+                return rate
     return None
 
 
