@@ -434,6 +434,34 @@ def test_tumbler_study_pools_fills_and_fits_the_end_walls():
     assert any(f.title.startswith("End walls") for f in st.figures)
 
 
+def test_end_wall_series_pools_the_same_drum_at_other_g_and_stiffness_from_elsewhere():
+    import dataclasses
+
+    from granflow.study import reference
+
+    tan30 = math.tan(math.radians(30.0))
+    angle = lambda L: math.degrees(math.atan(tan30 + 0.5 * 0.002 / L))
+    own = [_drum(k, 1e-2, 1.0, angle(L), length=L, end_walls="rough") for k, L in enumerate((0.01, 0.02))]
+    soft = _drum(5, 1e-2, 5.0, angle(0.04), length=0.04, end_walls="rough")
+    soft.scene["material"] = {"youngs_modulus": 7.0e6}
+    soft = dataclasses.replace(soft, study="soft")
+    other_friction = dataclasses.replace(_drum(6, 1e-2, 1.0, 20.0, length=0.08, end_walls="rough"), study="mu")
+    other_friction.scene["material"] = {"friction": 0.3}
+    st = drum_study.tumbler_study("walls", "test", own, reference.load_drum_reference(),
+                                  own + [soft, other_friction])
+    table = next(t for t in st.tables if t.title.startswith("End walls"))
+    assert "1, 5 g" in table.title and len(table.rows) == 3  # the other friction's drum stays out
+    assert table.rows[-1][:4] == ["40", "20", "5", "7"] and table.rows[-1][-1] == "soft"
+    assert "tan(30.00 ± " in table.note and "pooled" in table.note and "soft (" in table.note
+    # two distances at two g (one each) are not a series either: the study's own drums must
+    # span two distances at one g and stiffness before others join them
+    mixed = drum_study.tumbler_study("mixed", "test", [own[0], soft], reference.load_drum_reference())
+    assert not any(t.title.startswith("End walls") for t in mixed.tables)
+    # a study whose own drums are at one distance (the soft drum's) makes no series of them
+    alone = drum_study.tumbler_study("soft", "test", [soft], reference.load_drum_reference(), own + [soft])
+    assert not any(t.title.startswith("End walls") for t in alone.tables)
+
+
 def test_checks_json_holds_the_reports_verdicts(tiny_report):
     rep, html_path, md_path = tiny_report
     rows = json.loads((html_path.parent / "checks.json").read_text())

@@ -83,8 +83,14 @@ def endwall(plated: Sequence[tuple[float, Point]], periodic: Sequence[Point], fi
     fig = figure(6.4, 4.2)
     ax = fig.add_subplot(111)
     xs = [x for x, _ in plated]
-    ax.errorbar(xs, [p.angle_deg for _, p in plated], yerr=[p.error_deg or 0.0 for _, p in plated], fmt="o",
-                color="C0", capsize=3, label="end plates (L = d / x)")
+    kinds: dict[str, list[tuple[float, Point]]] = {}  # pooled series: one marker per g and stiffness
+    for x, p in plated:
+        e = (p.first.scene.get("material") or {}).get("youngs_modulus")
+        kinds.setdefault(f"{p.gravity_g:g} g" + ("" if e is None else f", E {float(e) / 1e6:g} MPa"), []).append((x, p))
+    for i, (what, these) in enumerate(kinds.items()):
+        ax.errorbar([x for x, _ in these], [p.angle_deg for _, p in these],
+                    yerr=[p.error_deg or 0.0 for _, p in these], fmt="osv^<>"[i % 6], color=f"C{[0, 1, 3, 4, 5, 6][i % 6]}",
+                    capsize=3, label="end plates (L = d / x)" + (f", {what}" if len(kinds) > 1 else ""))
     if periodic:
         ax.errorbar([0.0] * len(periodic), [p.angle_deg for p in periodic], yerr=[p.error_deg or 0 for p in periodic],
                     fmt="D", color="C2", capsize=3, label="periodic ends (no plates)")

@@ -12,7 +12,8 @@ from typing import Any, Sequence
 from . import drum as dm
 from . import drum_figures as figs
 from .collect import RunRecord
-from .drum_points import ENDWALL_KEYS, FILL_KEYS, GRAVITY_KEYS, Point, fill_scatter, grouped, mean_diameter, points, \
+from .drum_endwalls import endwall_series
+from .drum_points import FILL_KEYS, GRAVITY_KEYS, Point, fill_scatter, grouped, mean_diameter, points, \
     scene_key, setup_label, usable
 from .model import Check, Study, Table, engine_core_s, fmt_num, pm, status_of, study_shell
 from .reference import DrumReference, load_drum_reference
@@ -47,7 +48,9 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: DrumRefere
     else:
         st.notes.append(f"Fill-to-fill scatter {scatter.sd_deg:.2f} deg ({scatter.scenes} scene(s) repeated, "
                         f"{scatter.dof} degrees of freedom), added in quadrature to the error of every single fill.")
-    in_series = _endwalls(st, pts, ref)
+    mine = {str(r.run_dir.resolve()) for p in pts for r in p.records}
+    elsewhere = [r for r in (everything or []) if r.kind == "tumbler" and str(r.run_dir.resolve()) not in mine]
+    in_series = endwall_series(st, pts, points(elsewhere, scatter) if elsewhere else [], ref)
     # a point of an end-wall series answers how the plates move the angle; only a drum of the
     # reference's set-up is compared with the reference
     _reference(st, [p for p in pts if id(p) not in in_series], ref)
@@ -219,81 +222,6 @@ def _collapse(st: Study, pts: list[Point], ref: DrumReference) -> None:
     elif pts:
         st.checks.append(Check("collapse on Fr across gravity", "runs at >= 2 gravity levels at one Fr",
                                "no such runs", "n/a", COLLAPSE_SOURCE, "primary (qualitative)"))
-
-
-def _endwalls(st: Study, pts: list[Point], ref: DrumReference) -> set[int]:
-    """The end-wall series' tables, figures and checks; the ids of the points in a series."""
-    in_series: set[int] = set()
-    for grp in grouped(pts, ENDWALL_KEYS):
-        plated, periodic = [], []
-        for p in grp:
-            geo = p.first.scene.get("geometry") or {}
-            d = mean_diameter(p.first.scene)
-            if geo.get("end_walls") == "periodic":
-                periodic.append(p)
-            elif geo.get("length") and d:
-                plated.append((d / float(geo["length"]), p))
-        if len({round(x, 9) for x, _ in plated}) < 2 or any(p.error_deg is None for _, p in plated):
-            continue
-        plated.sort(key=lambda t: -t[0])
-        in_series.update(id(p) for p in grp)
-        fit = dm.endwall_fit_supported([x for x, _ in plated], [p.angle_deg for _, p in plated],
-                                       [p.error_deg for _, p in plated])
-        fr, g = plated[0][1].froude, plated[0][1].gravity_g
-        try:
-            ref_at = dm.reference_angle_at(fr, ref.froude, ref.angle_deg, ref.angle_err_deg)
-        except Exception:  # noqa: BLE001 (outside the reference's range: no implied thickness)
-            ref_at = None
-        implied = dm.implied_length(fit, *ref_at) if ref_at else None
-        setup = setup_label(plated[0][1].first.scene).split(", L = ")[0]
-        rows = [[fmt_num(p.first.scene["geometry"]["length"] * 1e3, ".3g"), fmt_num(1 / x, ".3g"),
-                 pm(p.angle_deg, p.error_deg, ".3g"), f"{fit.at(x):.2f}",
-                 f"{(p.angle_deg - fit.at(x)) / p.error_deg:+.1f}"] for x, p in plated]
-        for p in periodic:
-            rows.append([f"periodic ({fmt_num(p.first.scene['geometry'].get('length', 0) * 1e3, '.3g')} mm cell)",
-                         "inf", pm(p.angle_deg, p.error_deg, ".3g"), f"{fit.theta_inf_deg:.2f}",
-                         f"{(p.angle_deg - fit.theta_inf_deg) / (p.error_deg or 1):+.1f}"])
-        if fit.form == "tan":
-            line = (f"tan theta(L) = tan({fit.theta_inf_deg:.2f} ± {fit.theta_inf_err_deg:.2f} deg) + "
-                    f"({fit.slope:.3f} ± {fit.slope_err:.3f}) d/L (sidewall friction on the flowing layer, "
-                    "Taberlet et al. 2003)")
-        else:
-            line = (f"theta(L) = ({fit.theta_inf_deg:.2f} ± {fit.theta_inf_err_deg:.2f}) deg + "
-                    f"({fit.slope:.1f} ± {fit.slope_err:.1f}) deg d/L")
-        other = "theta(L) = theta_inf + a d/L" if fit.form == "tan" else "tan theta(L) = tan theta_inf + b d/L"
-        note = (f"Fit {line}, chi2 {fit.chi2:.2f} on {fit.dof} dof"
-                + (" (errors scaled up by the scatter)" if fit.dof and fit.chi2 / fit.dof > 1 else "")
-                + (f"; {other} gives chi2 {fit.other_chi2:.2f}" + (" (the points choose the lower)" if fit.dof else
-                   " (two distances fit either exactly: the sidewall-friction form is shown)")
-                   if fit.other_chi2 is not None else "") + ". ")
-        if implied is not None:
-            note += _implied_text(implied, ref_at, plated)
-        st.tables.append(Table(f"End walls at Fr = {fr:.3g}, {g:g} g ({setup})",
-                               ["L [mm]", "L / d", "angle [deg]", "fit [deg]", "(angle - fit) / sigma"], rows, note))
-        st.figures.append(figs.endwall(plated, periodic, fit, ref_at, implied,
-                                       f"End walls: the angle against d / L at Fr = {fr:.3g}"))
-        for p in periodic:
-            sig = ((p.error_deg or 0.0) ** 2 + fit.theta_inf_err_deg**2) ** 0.5
-            diff = p.angle_deg - fit.theta_inf_deg
-            st.checks.append(Check(
-                f"end-wall fit meets the periodic drum at Fr = {fr:.3g} ({setup})",
-                "|periodic angle - theta_inf| <= 2 sigma (the fitted form holds to L -> infinity)",
-                f"{p.angle_deg:.2f} vs theta_inf {fit.theta_inf_deg:.2f} ({diff:+.2f} ± {sig:.2f} deg)",
-                status_of(abs(diff) <= 2 * sig), "granflow's own consistency check", "assumed (the form of the fit)",
-                number=diff, error=sig, target_value=0.0, tolerance=2 * sig, unit="deg"))
-    return in_series
-
-
-def _implied_text(imp: dm.ImpliedLength, ref_at: tuple[float, float | None], plated: list[tuple[float, Any]]) -> str:
-    ref_txt = f"The reference's {ref_at[0]:.2f} ± {ref_at[1] or 0:.2f} deg"
-    if imp.length_d is None:
-        return f"{ref_txt}: {imp.note}."
-    hi = f"{imp.high_d:.3g}" if imp.high_d else "infinity"
-    lo = f"{imp.low_d:.3g}" if imp.low_d else "?"
-    d = mean_diameter(plated[0][1].first.scene) or 0.0
-    return (f"{ref_txt} lies on this line at L = {imp.length_d:.3g} d ({imp.length_d * d * 1e3:.3g} mm; 1 sigma "
-            f"{lo}-{hi} d): the thickness of the reference's drum if its end plates, and nothing else, "
-            f"made the difference.")
 
 
 #: (label, path in scene.yaml, path in the reference's yaml, scale for display)
