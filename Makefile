@@ -109,13 +109,14 @@ hopper: setup ## Beverloo study: flat silo at 5 orifices, a conical variant, the
 tumbler: setup ## the earlier, coarsened drum study: angle against Fr 1e-4..0.1 and at 1, 5, 25 g (~55 min on 2 cores)
 	$(GRANFLOW) sweep $(VALIDATION)/tumbler_froude.yaml --out $(RUNS) $(SWEEP_FLAGS)
 
-drum: setup ## the reference drum (issue 18): the series against Fr and g, the end-wall study, the plates at 0.16 (and at the first author's time step), the reference code's rolling torque on LAMMPS, end plates lined with beads, the drum ten times softer (~45 core-hours on one core each; see the sweep files)
+drum: setup ## the reference drum (issue 18): the series against Fr and g, the end-wall study, the plates at 0.16 (and at the first author's time step), the reference code's rolling torque on LAMMPS, end plates lined with beads, the drum ten times softer, the series in a drum 5 grains thick (~47 core-hours on one core each; see the sweep files)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_reference.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endwalls.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_plates.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_rolling.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_endlining.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_soft.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/drum_thin.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
 pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights (~1.2 + 1.5 + 0.6 + 1.3 + 0.1 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
@@ -136,7 +137,7 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	  $(VALIDATION)/hopper_conical.yaml \
 	  $(VALIDATION)/tumbler_froude.yaml $(VALIDATION)/drum_reference.yaml $(VALIDATION)/drum_endwalls.yaml \
 	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/drum_plates.yaml $(VALIDATION)/drum_rolling.yaml \
-	  $(VALIDATION)/drum_endlining.yaml $(VALIDATION)/drum_soft.yaml \
+	  $(VALIDATION)/drum_endlining.yaml $(VALIDATION)/drum_soft.yaml $(VALIDATION)/drum_thin.yaml \
 	  $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml $(VALIDATION)/pile_grains.yaml \
 	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/pile_pour.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
 	  $(or $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*),$(wildcard validation/results/drum-prediction-calibrated-pile-mu-*.json)) \
