@@ -89,6 +89,16 @@ def synthetic(optimiser: str, seed: int, truth: float, budget: int, noise: float
     return evaluations_to_answer(search, evals, optimiser, truth, 0.01)[0]
 
 
+def ceiling(seed: int, truth: float, within: float, noise: float = 0.4) -> bool:
+    """Whether a perfect optimiser could answer on seed ``seed``'s target: the noise-free response
+    inverted at the noisy target lands within ``within`` of ``truth`` (the target's own error
+    bounds every optimiser's; the same random stream as :func:`synthetic`'s target)."""
+    target = response(truth) + np.random.default_rng(seed).normal(0, noise)
+    frac = (target - 26.0) / 12.0
+    x = math.inf if frac >= 1.0 else 0.0 if frac <= 0.0 else -0.06 * math.log(1.0 - frac)
+    return abs(x - truth) <= within
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scene", type=Path, default=ROOT / "inputs" / "tumbler.yaml")
@@ -113,10 +123,17 @@ def main(argv: list[str] | None = None) -> int:
     target = None
     if not args.synthetic_only:
         target, rows = engine_comparison(args)
-    md = report(args, target, rows, synth, time.time() - t0)
+    limit = [ceiling(s, args.truth, args.within) for s in range(args.seeds)]
     RESULTS.mkdir(parents=True, exist_ok=True)
+    synth_md = synthetic_report(args, synth, limit, time.time() - t0)
+    atomic_write_text(RESULTS / "calibration_synthetic.md", synth_md)
+    atomic_write_text(RESULTS / "calibration_synthetic.csv", synthetic_csv(synth, limit))
+    print(synth_md)
+    if args.synthetic_only:  # the engine comparison recorded earlier stays as it is
+        return 0
+    md = report(args, target, rows, time.time() - t0)
     atomic_write_text(RESULTS / "calibration.md", md)
-    atomic_write_text(RESULTS / "calibration.csv", to_csv(rows, synth))
+    atomic_write_text(RESULTS / "calibration.csv", to_csv(rows))
     print(md)
     return 0
 
@@ -175,52 +192,74 @@ def engine_comparison(args: argparse.Namespace) -> tuple[dict[str, Any], list[di
     return target, rows
 
 
-def report(args: argparse.Namespace, target: dict[str, Any] | None, rows: list[dict[str, Any]],
-           synth: dict[str, list[int | None]], elapsed: float) -> str:
+def _command(args: argparse.Namespace) -> str:
+    return (f"`python -m benchmarks.calibration --scene {Path(args.scene).name} --profile {args.profile or 'none'} "
+            f"--truth {args.truth:g} --budget {args.budget} --seeds {args.seeds}"
+            f"{' --synthetic-only' if args.synthetic_only else ''}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+
+
+def report(args: argparse.Namespace, target: dict[str, Any], rows: list[dict[str, Any]], elapsed: float) -> str:
+    fills = ", ".join(f"{v:.4g} ± {e:.2g}" for v, e in zip(target["fills"], target["fill_errors"]))
     lines = ["# Calibration on a known answer\n",
-             f"`python -m benchmarks.calibration --scene {Path(args.scene).name} --profile {args.profile or 'none'} "
-             f"--truth {args.truth:g} --budget {args.budget} --seeds {args.seeds}"
-             f"{' --synthetic-only' if args.synthetic_only else ''}`, "
-             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {elapsed / 60:.0f} min"
-             f"{' (the engine comparison not run: make calibrate-bench runs it)' if args.synthetic_only else ''}.\n",
+             f"{_command(args)}, {elapsed / 60:.0f} min. The same comparison on a synthetic response, with the "
+             "target's own limit: `calibration_synthetic.md`.\n",
              f"Parameter {args.key} in [{args.bounds[0]:g}, {args.bounds[1]:g}]; truth {args.truth:g}; an answer counts "
-             f"once it stays within {args.within:g} of the truth for every later evaluation.\n"]
-    if target is not None:
-        fills = ", ".join(f"{v:.4g} ± {e:.2g}" for v, e in zip(target["fills"], target["fill_errors"]))
-        lines += [f"Target: the scene run at {args.key} = {args.truth:g} from {len(target['fills'])} fills "
-                  f"(run.seed {args.target_seed} on: {fills}): {target['result']} = {target['value']:.4g} ± "
-                  f"{target['error']:.2g}, the larger of the runs' own errors and their scatter "
-                  f"({', '.join(Path(d).name for d in target['run_dir'].split(';'))}).\n",
-                  "| optimiser | evaluations | evaluations to answer | answer | 1 sigma interval | covers the truth "
-                  "| cost [core-s] |", "|---|---:|---:|---:|---|---|---:|"]
-        for r in rows:
-            cover = (r["low"] is not None and r["low"] <= args.truth <= r["high"])
-            lines.append(f"| {r['optimiser']} | {r['evaluations']} | {r['evaluations_to_answer'] or 'not reached'} | "
-                         f"{r['answer']:.4f} | [{r['low']:.4f}, {r['high']:.4f}] | {'yes' if cover else 'no'} | "
-                         f"{r['cost_core_s']:.0f} |" if r["answer"] is not None else
-                         f"| {r['optimiser']} | {r['evaluations']} | not reached | n/a | n/a | n/a | {r['cost_core_s']:.0f} |")
-        lines.append("")
-    lines += ["Synthetic response (angle = 26 + 12 (1 - exp(-x / 0.06)) deg, rising and saturating as an angle does "
-              "with rolling friction; fill noise 0.4 deg; the target one such run at the truth; "
-              f"{len(next(iter(synth.values())))} seeds, no engine):\n", "| optimiser | reached within the budget | median evaluations to answer |",
-              "|---|---:|---:|"]
-    for o, hits in synth.items():
-        ok = [h for h in hits if h is not None]
-        lines.append(f"| {o} | {len(ok)} of {len(hits)} | {statistics.median(ok) if ok else 'n/a'} |")
+             f"once it stays within {args.within:g} of the truth for every later evaluation.\n",
+             f"Target: the scene run at {args.key} = {args.truth:g} from {len(target['fills'])} fills "
+             f"(run.seed {args.target_seed} on: {fills}): {target['result']} = {target['value']:.4g} ± "
+             f"{target['error']:.2g}, the larger of the runs' own errors and their scatter "
+             f"({', '.join(Path(d).name for d in target['run_dir'].split(';'))}).\n",
+             "| optimiser | evaluations | evaluations to answer | answer | 1 sigma interval | covers the truth "
+             "| cost [core-s] |", "|---|---:|---:|---:|---|---|---:|"]
+    for r in rows:
+        cover = (r["low"] is not None and r["low"] <= args.truth <= r["high"])
+        lines.append(f"| {r['optimiser']} | {r['evaluations']} | {r['evaluations_to_answer'] or 'not reached'} | "
+                     f"{r['answer']:.4f} | [{r['low']:.4f}, {r['high']:.4f}] | {'yes' if cover else 'no'} | "
+                     f"{r['cost_core_s']:.0f} |" if r["answer"] is not None else
+                     f"| {r['optimiser']} | {r['evaluations']} | not reached | n/a | n/a | n/a | {r['cost_core_s']:.0f} |")
     return "\n".join(lines) + "\n"
 
 
-def to_csv(rows: list[dict[str, Any]], synth: dict[str, list[int | None]]) -> str:
+def synthetic_report(args: argparse.Namespace, synth: dict[str, list[int | None]], limit: list[bool],
+                     elapsed: float) -> str:
+    """The optimisers on the synthetic response, beside what the target's own noise allows."""
+    n = len(limit)
+    lines = ["# Calibration on a known answer: the synthetic response\n",
+             f"{_command(args)}, {elapsed / 60:.1f} min for this part.\n",
+             f"Angle = 26 + 12 (1 - exp(-x / 0.06)) deg, rising and saturating as an angle does with rolling friction "
+             f"(44.6 deg per unit at x = 0.09); fill noise 0.4 deg on every evaluation; the target one such run at "
+             f"the truth {args.truth:g}; an answer counts once it stays within {args.within:g} of the truth; "
+             f"{args.budget} evaluations; {n} seeds, no engine. The target's noise alone (0.4 deg, 0.009 in x) "
+             f"puts the answer of a perfect optimiser (the noise-free curve inverted at the target) within "
+             f"{args.within:g} of the truth on {sum(limit)} of {n} seeds: an optimiser that finds the curve's crossing "
+             "can expect no better on this problem (luck in its own evaluations aside), and a miss on one target "
+             "is no verdict on an optimiser.\n",
+             "| optimiser | reached within the budget | median evaluations to answer |", "|---|---:|---:|"]
+    for o, hits in synth.items():
+        ok = [h for h in hits if h is not None]
+        lines.append(f"| {o} | {len(ok)} of {len(hits)} | {statistics.median(ok) if ok else 'n/a'} |")
+    lines.append(f"| perfect (the curve itself, at the target) | {sum(limit)} of {n} | 0 |")
+    return "\n".join(lines) + "\n"
+
+
+def to_csv(rows: list[dict[str, Any]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["problem", "optimiser", "seed", "evaluations", "evaluations_to_answer", "answer", "low", "high",
+    w.writerow(["problem", "optimiser", "evaluations", "evaluations_to_answer", "answer", "low", "high",
                 "cost_core_s", "trail"])
     for r in rows:
-        w.writerow(["engine", r["optimiser"], "", r["evaluations"], r["evaluations_to_answer"], r["answer"], r["low"],
+        w.writerow(["engine", r["optimiser"], r["evaluations"], r["evaluations_to_answer"], r["answer"], r["low"],
                     r["high"], r["cost_core_s"], r["trail"]])
+    return buf.getvalue()
+
+
+def synthetic_csv(synth: dict[str, list[int | None]], limit: list[bool]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["optimiser", "seed", "evaluations_to_answer", "perfect_optimiser_within"])
     for o, hits in synth.items():
         for s, h in enumerate(hits):
-            w.writerow(["synthetic", o, s, "", h, "", "", "", "", ""])
+            w.writerow([o, s, h, limit[s]])
     return buf.getvalue()
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -243,3 +244,26 @@ def test_a_prediction_at_a_given_value_runs_only_the_points_no_results_file_hold
     assert "(given with --at; no search run)" in capsys.readouterr().out
     assert not (out / names[0]).exists() and (out / names[1] / "manifest.json").is_file()
     assert not (out / "calibrations").exists()  # no evaluation was run
+
+
+def test_the_perfect_optimisers_ceiling_inverts_the_synthetic_response():
+    from benchmarks import calibration as bench
+
+    # the benchmark's ceiling finds the truth on a noise-free target, misses where the noise is
+    # many times the window, and inverts the curve exactly (x = -0.06 ln(1 - (y - 26) / 12))
+    assert bench.ceiling(0, 0.09, 0.01, noise=0.0)
+    assert not bench.ceiling(0, 0.09, 0.01, noise=40.0)
+    y = bench.response(0.123)
+    assert -0.06 * math.log(1.0 - (y - 26.0) / 12.0) == pytest.approx(0.123)
+    hits = [bench.ceiling(s, 0.09, 0.01) for s in range(200)]
+    # 0.4 deg of target noise over 44.6 deg per unit: sd 0.009 in x, so |dx| <= 0.01 ~ 74 %
+    assert 0.6 < sum(hits) / len(hits) < 0.87
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_cmaes_replays_the_same_generations_for_every_seed(seed):
+    # pycma reads seed 0 as "from the clock": a calibration's seed 0 must still replay, or a
+    # resumed CMA-ES calibration would tell pycma other points than its evaluations ran
+    first = Search([0.0], [0.3], [(35.0, 0.8)], seed=seed).propose_cmaes([], 4)[0]
+    again = Search([0.0], [0.3], [(35.0, 0.8)], seed=seed).propose_cmaes([], 4)[0]
+    assert first == again

@@ -276,7 +276,10 @@ class Search:
         # pycma fails on one dimension with bounds (its step-size limits need two): one parameter
         # is searched with a second, idle coordinate that no evaluation depends on
         dim = max(2, self.k)
-        es = cma.CMAEvolutionStrategy([0.5] * dim, 0.3, {"bounds": [0, 1], "popsize": pop, "seed": self.seed,
+        # pycma takes seed 0 for "seed from the clock", which would ask other generations than the
+        # evaluations ran: 0 is given pycma as another fixed seed
+        seed = self.seed if self.seed else PYCMA_SEED_FOR_0
+        es = cma.CMAEvolutionStrategy([0.5] * dim, 0.3, {"bounds": [0, 1], "popsize": pop, "seed": seed,
                                                          "verbose": -9})
         full = len(evals) // pop * pop
         for g in range(0, full, pop):
@@ -289,6 +292,10 @@ class Search:
         if not e.ok:
             return 1e6
         return float(sum((v - t) ** 2 / er**2 for v, (t, er) in zip(e.values, self.targets)))
+
+
+#: the fixed seed pycma gets for a calibration's seed 0 (pycma reads 0 as "from the clock")
+PYCMA_SEED_FOR_0 = 2**31 - 1
 
 
 def cma_popsize(k: int) -> int:
