@@ -265,10 +265,11 @@ def fr_key(fr: float) -> float:
     return float(f"{fr:.6g}")
 
 
-def drum_runs(results: Path) -> list[dict[str, Any]]:
-    """Every run of the reference drum's studies that exist, once each, by Fr, then g, then plates."""
+def drum_runs(results: Path, names: tuple[str, ...] = DRUMS) -> list[dict[str, Any]]:
+    """Every run of the reference drum's studies (``names``) that exist, once each, by Fr, then g,
+    then plates."""
     runs: dict[str, dict[str, Any]] = {}
-    for name in DRUMS:
+    for name in names:
         if (study_dir(results) / f"{name}.json").exists():
             for r in study(results, name)["runs"]:
                 runs.setdefault(r["run"], r)
@@ -290,9 +291,9 @@ def plates(r: dict[str, Any]) -> str:
 def drum_reference_points(results: Path = RESULTS) -> str:
     """The reference drum's finished points: angle against the reference, drift, slip, cost."""
     ref = reference_angles()
-    lines = ["| Fr | plates apart | g [g0] | beads | angle [deg] | reference [deg] | drift [deg/turn] "
+    lines = ["| Fr | plates apart | g [g0] | E [MPa] | beads | angle [deg] | reference [deg] | drift [deg/turn] "
              "| wall beads' speed / wall's | cost [core-h] |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in drum_runs(results):
         res = r["results"]
         a, ae = ref.get(fr_key(res["froude"]), (math.nan, math.nan))
@@ -300,7 +301,7 @@ def drum_reference_points(results: Path = RESULTS) -> str:
         if res.get("drift_significant"):
             drift += " (DRIFTING)"
         lines.append(f"| {fr_text(res['froude'])} | {plates(r)} | {r['scene'].get('gravity', 1.0):g} "
-                     f"| {count(res['n_particles'])} | {unc(res['angle_deg'], res['angle_stderr_deg'])} "
+                     f"| {r['scene']['material']['youngs_modulus'] / 1e6:g} | {count(res['n_particles'])} | {unc(res['angle_deg'], res['angle_stderr_deg'])} "
                      f"| {unc(a, ae)} | {drift} | {res['wall_speed_ratio']:.3f} "
                      f"| {r['engine_core_s'] / 3600:.2f}{'' if r.get('cost_measure') == 'cpu' else '*'} |")
     return "\n".join(lines)
@@ -450,16 +451,21 @@ def drum_definitions(results: Path = RESULTS) -> str:
     return "\n".join(lines)
 
 
+#: the end-wall line's studies: the drum's and the softer drum's (the report's end-wall series
+#: pools them: granflow.study.drum_endwalls.POOLED_KEYS)
+ENDWALL_DRUMS = DRUMS + ("drum-soft",)
+
+
 def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str, Any]]:
     """The reference drum's points at ``fr`` with plates, averaged per distance L (weighted, over
-    g: the collapse holds), fitted in both forms by the report's own fit
+    g and Young's modulus, as the report's end-wall series pools them), fitted in both forms by the report's own fit
     (:func:`granflow.study.drum.endwall_fit`): (the distances L/d, {form: (fit, L at the
     reference's angle [d])}, and "supported": the form the points support)."""
     from granflow.study import drum as dm
 
     ref_angle = reference_angles()[fr_key(fr)][0]
     by_l: dict[float, list[tuple[float, float]]] = {}
-    for r in drum_runs(results):
+    for r in drum_runs(results, ENDWALL_DRUMS):
         geo = r["scene"]["geometry"]
         if fr_key(r["results"]["froude"]) != fr_key(fr) or geo.get("end_walls") == "periodic":
             continue
@@ -483,7 +489,7 @@ def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str
     return ls, out
 
 
-@block("drum-endwall-line", *(source(n) for n in DRUMS))
+@block("drum-endwall-line", *(source(n) for n in ENDWALL_DRUMS))
 def drum_endwall_line(results: Path = RESULTS) -> str:
     """The end-wall line through the Fr 1e-2 points so far, in theta and in tan theta."""
     ls, fits = endwall_line(results)
@@ -500,7 +506,7 @@ def drum_endwall_line(results: Path = RESULTS) -> str:
     pts = ", ".join(f"{L:.0f}" for L in ls)
     chose = {"theta": "the line in theta", "tan": "the line in tan theta"}[fits["supported"]]
     return (f"through {WORDS_N.get(len(ls), len(ls))} distances (L = {pts} d; the points of one distance averaged "
-            f"over g), theta(L) = theta_inf + a d / L gives theta_inf = {t_fit.theta_inf_deg:.1f} +/- "
+            f"over g and stiffness), theta(L) = theta_inf + a d / L gives theta_inf = {t_fit.theta_inf_deg:.1f} +/- "
             f"{t_fit.theta_inf_err_deg:.1f} deg (chi2 {t_fit.chi2:.1f} for {dof} degree{'s' if dof > 1 else ''} of "
             f"freedom) and puts the reference's angle at L = {where(t_l)}; tan theta(L) = tan theta_inf + b d / L "
             f"gives theta_inf = {tan_fit.theta_inf_deg:.1f} +/- {tan_fit.theta_inf_err_deg:.1f} deg (chi2 "
