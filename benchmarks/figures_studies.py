@@ -451,48 +451,64 @@ def drum_definitions(results: Path = RESULTS) -> str:
     return "\n".join(lines)
 
 
-#: the end-wall line's studies: the drum's and the softer drum's (the report's end-wall series
-#: pools them: granflow.study.drum_endwalls.POOLED_KEYS)
-ENDWALL_DRUMS = DRUMS + ("drum-soft",)
+#: the studies' results files the end-wall line is rebuilt from: every drum study's (the fill
+#: scatter is measured over all repeated drum scenes, and the series pools drums of other studies)
+ENDWALL_DRUMS = tuple(sorted(p.stem for p in STUDY_RESULTS.glob("drum-*.json")))
 
 
-def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str, Any]]:
-    """The reference drum's points at ``fr`` with plates, averaged per distance L (weighted, over
-    g and Young's modulus, as the report's end-wall series pools them), fitted in both forms by the report's own fit
-    (:func:`granflow.study.drum.endwall_fit`): (the distances L/d, {form: (fit, L at the
-    reference's angle [d])}, and "supported": the form the points support)."""
+def endwall_series(results: Path, fr: float = 1e-2) -> Any:
+    """The report's end-wall series of drum-endwalls at ``fr`` (granflow.study.drum_endwalls.Series),
+    rebuilt from the studies' results files as the report builds it: every drum run they
+    recorded, the fill scatter over the repeated ones added to single fills' errors, drums of
+    the same set-up at other g or stiffness pooled; None where there is none."""
+    from granflow.core import recorded
+    from granflow.study import collect, drum_endwalls, drum_points
+
+    recs = []
+    for path in sorted(study_dir(results).glob("*.json")):
+        data = recorded.read_file(path) or {}
+        for name, row in recorded.rows_of(data).items():
+            if row.get("kind") == "tumbler":
+                recs.append(collect.record_from_row(row, Path(name), str(data.get("study")), {}, path))
+    scatter = drum_points.fill_scatter(recs)
+    own = [r for r in recs if r.study == "drum-endwalls"]
+    rest = [r for r in recs if r.run_dir.name not in {o.run_dir.name for o in own}]
+    for ser in drum_endwalls.series(drum_points.points(own, scatter), drum_points.points(rest, scatter)):
+        if fr_key(ser.plated[0][1].froude) == fr_key(fr):
+            return ser
+    return None
+
+
+def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str, Any], str]:
+    """The end-wall series at ``fr`` (:func:`endwall_series`) fitted in both forms by the
+    report's own fit (:func:`granflow.study.drum.endwall_fit`): (the distances L/d, {form: (fit,
+    L at the reference's angle [d])}, and "supported": the form the points support; what the
+    points are: how many, at which g and Young's modulus)."""
     from granflow.study import drum as dm
+    from granflow.study.drum_endwalls import modulus_mpa
 
+    ser = endwall_series(results, fr)
+    if ser is None:
+        return [], {}, ""
+    xs, angles, errs = ser.columns()
     ref_angle = reference_angles()[fr_key(fr)][0]
-    by_l: dict[float, list[tuple[float, float]]] = {}
-    for r in drum_runs(results, ENDWALL_DRUMS):
-        geo = r["scene"]["geometry"]
-        if fr_key(r["results"]["froude"]) != fr_key(fr) or geo.get("end_walls") == "periodic":
-            continue
-        parts = r["scene"]["particles"]
-        d = (parts.get("normal") or {}).get("mean") or parts["diameter"]
-        by_l.setdefault(geo["length"] / d, []).append((r["results"]["angle_deg"], r["results"]["angle_stderr_deg"]))
-    ls = sorted(by_l)
-    if len(ls) < 2:
-        return ls, {}
-    means, errs = [], []
-    for L in ls:
-        w = [1 / e ** 2 for _, e in by_l[L]]
-        means.append(sum(a * wi for (a, _), wi in zip(by_l[L], w)) / sum(w))
-        errs.append(sum(w) ** -0.5)
-    xs = [1 / L for L in ls]
     out: dict[str, Any] = {}
     for form in dm.ENDWALL_FORMS:
-        fit = dm.endwall_fit(xs, means, errs, form)
+        fit = dm.endwall_fit(xs, angles, errs, form)
         out[form] = (fit, dm.implied_length(fit, ref_angle).length_d)
-    out["supported"] = dm.endwall_fit_supported(xs, means, errs).form
-    return ls, out
+    out["supported"] = ser.fit().form
+    pts = [p for _, p in ser.plated]
+    gs = sorted({p.gravity_g for p in pts})
+    es = sorted({e for e in map(modulus_mpa, pts) if e is not None})
+    what = (f"{len(pts)} points at {', '.join(f'{g:g}' for g in gs)} g and {', '.join(f'{e:g}' for e in es)} MPa "
+            f"pooled, each error bar with the fill scatter, as the report's end-wall table")
+    return sorted({round(1 / x, 6) for x in xs}), out, what
 
 
 @block("drum-endwall-line", *(source(n) for n in ENDWALL_DRUMS))
 def drum_endwall_line(results: Path = RESULTS) -> str:
     """The end-wall line through the Fr 1e-2 points so far, in theta and in tan theta."""
-    ls, fits = endwall_line(results)
+    ls, fits, what = endwall_line(results)
     if not fits:
         return "fewer than two distances between the plates have finished at Fr 1e-2"
     (t_fit, t_l), (tan_fit, tan_l) = fits["theta"], fits["tan"]
@@ -505,12 +521,12 @@ def drum_endwall_line(results: Path = RESULTS) -> str:
     dof = t_fit.dof
     pts = ", ".join(f"{L:.0f}" for L in ls)
     chose = {"theta": "the line in theta", "tan": "the line in tan theta"}[fits["supported"]]
-    return (f"through {WORDS_N.get(len(ls), len(ls))} distances (L = {pts} d; the points of one distance averaged "
-            f"over g and stiffness), theta(L) = theta_inf + a d / L gives theta_inf = {t_fit.theta_inf_deg:.1f} +/- "
-            f"{t_fit.theta_inf_err_deg:.1f} deg (chi2 {t_fit.chi2:.1f} for {dof} degree{'s' if dof > 1 else ''} of "
-            f"freedom) and puts the reference's angle at L = {where(t_l)}; tan theta(L) = tan theta_inf + b d / L "
-            f"gives theta_inf = {tan_fit.theta_inf_deg:.1f} +/- {tan_fit.theta_inf_err_deg:.1f} deg (chi2 "
-            f"{tan_fit.chi2:.1f}) and L = {where(tan_l)}; the points support {chose}")
+    return (f"through {WORDS_N.get(len(ls), len(ls))} distances (L = {pts} d; {what}), theta(L) = theta_inf + "
+            f"a d / L gives theta_inf = {t_fit.theta_inf_deg:.2f} +/- {t_fit.theta_inf_err_deg:.2f} deg (chi2 "
+            f"{t_fit.chi2:.1f} for {dof} degree{'s' if dof > 1 else ''} of freedom) and puts the reference's angle at "
+            f"L = {where(t_l)}; tan theta(L) = tan theta_inf + b d / L gives theta_inf = {tan_fit.theta_inf_deg:.2f} "
+            f"+/- {tan_fit.theta_inf_err_deg:.2f} deg (chi2 {tan_fit.chi2:.1f}) and L = {where(tan_l)}; the points "
+            f"support {chose}")
 
 
 WORDS_N = {2: "two", 3: "three", 4: "four", 5: "five"}

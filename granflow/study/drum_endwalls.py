@@ -5,6 +5,7 @@ reference's angle lies on that line. Angles in degrees, lengths in m."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 from . import drum as dm
@@ -40,15 +41,33 @@ def modulus_mpa(p: Point) -> float | None:
     return None if e is None else float(e) / 1e6
 
 
-def endwall_series(st: Study, pts: list[Point], elsewhere: Sequence[Point], ref: DrumReference) -> set[int]:
-    """The end-wall series' tables, figures and checks, for every set-up whose own points
-    (``pts``) span two distances between the plates at one g and stiffness; this study's and
-    the report's other drums (``elsewhere``) of that set-up and Fr at other g or stiffness
-    join it. Returns the ids of this study's points in a series."""
-    in_series: set[int] = set()
+@dataclass
+class Series:
+    """One end-wall series: the study's own points in it, the points with plates as
+    (d / L, point) largest d / L first, the periodic ones, and those from elsewhere."""
+
+    own: list[Point]
+    plated: list[tuple[float, Point]]
+    periodic: list[Point]
+    borrowed: list[Point]
+
+    def fit(self) -> dm.EndwallFit:
+        """The fit in the form the points support."""
+        return dm.endwall_fit_supported(*self.columns())
+
+    def columns(self) -> tuple[list[float], list[float], list[float]]:
+        """d / L, angle [deg] and error [deg] of the points with plates."""
+        return ([x for x, _ in self.plated], [p.angle_deg for _, p in self.plated],
+                [float(p.error_deg or 0.0) for _, p in self.plated])
+
+
+def series(pts: Sequence[Point], elsewhere: Sequence[Point]) -> list[Series]:
+    """The end-wall series of every set-up whose own points (``pts``) span two distances between
+    the plates at one g and stiffness; this study's and the other drums (``elsewhere``) of that
+    set-up and Fr at other g or stiffness join it (``POOLED_KEYS``)."""
     drop = ENDWALL_KEYS + POOLED_KEYS
     pooled_key = lambda p: (scene_key(p.first.scene, FILL_KEYS + drop), round(p.froude, 12))
-    done = set()
+    out, done = [], set()
     for grp in grouped(pts, ENDWALL_KEYS):
         plated, _ = _plated(grp)
         key = pooled_key(grp[0])
@@ -58,17 +77,23 @@ def endwall_series(st: Study, pts: list[Point], elsewhere: Sequence[Point], ref:
         own = [p for p in pts if pooled_key(p) == key]
         borrowed = [q for q in elsewhere if pooled_key(q) == key]
         plated, periodic = _plated(own + borrowed)
-        if any(p.error_deg is None for _, p in plated):
-            continue
-        in_series.update(id(p) for p in own)
-        _one_series(st, plated, periodic, borrowed, ref)
+        if all(p.error_deg is not None for _, p in plated):
+            out.append(Series(own, plated, periodic, borrowed))
+    return out
+
+
+def endwall_series(st: Study, pts: list[Point], elsewhere: Sequence[Point], ref: DrumReference) -> set[int]:
+    """The end-wall series' tables, figures and checks (:func:`series`); the ids of this
+    study's points in a series."""
+    in_series: set[int] = set()
+    for s in series(pts, elsewhere):
+        in_series.update(id(p) for p in s.own)
+        _one_series(st, s, ref)
     return in_series
 
 
-def _one_series(st: Study, plated: list[tuple[float, Point]], periodic: list[Point], borrowed: list[Point],
-                ref: DrumReference) -> None:
-    fit = dm.endwall_fit_supported([x for x, _ in plated], [p.angle_deg for _, p in plated],
-                                   [p.error_deg for _, p in plated])
+def _one_series(st: Study, s: Series, ref: DrumReference) -> None:
+    plated, periodic, borrowed, fit = s.plated, s.periodic, s.borrowed, s.fit()
     fr = plated[0][1].froude
     try:
         ref_at = dm.reference_angle_at(fr, ref.froude, ref.angle_deg, ref.angle_err_deg)
