@@ -290,6 +290,25 @@ def test_a_point_whose_run_is_not_here_is_taken_as_its_results_file_recorded_it(
         collect.collect([sweep_dir], results_dir=results, allow_incomplete=True)
 
 
+def test_a_point_another_studys_results_file_recorded_is_taken_from_that_file(tiny_runs, tmp_path):
+    # two sweeps share a point (the same scene, so the same run folder): where the run is not
+    # here and the sweep's own study never recorded it, the other study's row of it stands in
+    sweep_dir, done, _ = _mini_sweep(tiny_runs, tmp_path, {"0000": "{out}/{done}"})
+    results = tmp_path / "results"
+    study_report.write_results(study_report.build_report(collect.collect([sweep_dir], results_dir=results)), results)
+    data = json.loads((results / "mini.json").read_text())
+    (results / "mini.json").unlink()
+    (results / "other.json").write_text(json.dumps({**data, "study": "other"}))
+    shutil.rmtree(done)
+    inputs = collect.collect([sweep_dir], results_dir=results)
+    [rec] = inputs.studies["mini"]
+    assert rec.recorded == str(results / "other.json") and rec.results == data["runs"][0]["results"]
+    assert inputs.recorded == {"mini": str(results / "other.json")}
+    (results / "other.json").unlink()  # and nowhere recorded: not a complete run
+    with pytest.raises(RunDirError, match="no such run directory"):
+        collect.collect([sweep_dir], results_dir=results)
+
+
 def test_a_results_file_is_an_input_of_its_own(tiny_runs, tmp_path):
     # the blind prediction's sweep is made by calibrate: on a fresh clone only its results file is there
     first = study_report.build_report(collect.collect([tiny_runs["tumbler"].run_dir]))

@@ -151,6 +151,20 @@ class _Found:
     calibrations: list[tuple[Path, dict[str, Any]]] = field(default_factory=list)
     recorded: dict[str, str] = field(default_factory=dict)
     as_recorded: dict[str, Path] = field(default_factory=dict)
+    anywhere: dict[str, tuple[dict[str, Any], Path]] | None = None  # every results file's rows, read once
+
+    def rows_anywhere(self, results_dir: Path) -> dict[str, tuple[dict[str, Any], Path]]:
+        """Every run any results file in ``results_dir`` recorded, by run folder name: a run folder is
+        named by its scene's content hash, so another study's row of it is the same run."""
+        if self.anywhere is None:
+            self.anywhere = {}
+            for path, run, row in recorded.recorded_rows(results_dir):
+                self.anywhere.setdefault(run, (row, path))
+        return self.anywhere
+
+    def note_recorded(self, study: str, path: Path) -> None:
+        files = {f for f in self.recorded.get(study, "").split(", ") if f}
+        self.recorded[study] = ", ".join(sorted(files | {str(path)}))
 
     def add(self, study: str, rec: RunRecord) -> None:
         if (study, rec.run_dir.resolve()) not in self.seen:
@@ -161,9 +175,14 @@ class _Found:
 def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict[str, Any], str]],
                sweep_dir: Path, ran: bool, runs_root: Path, allow_incomplete: bool, results_dir: Path | None) -> None:
     """A sweep's points into ``found``: each from its run directory, or, where that is not a
-    complete run, as the study's results file in ``results_dir`` recorded the same scene."""
-    file, rows = recorded_rows(results_dir, name) if results_dir is not None else (None, {})
-    if file is not None and not rows and not any((rd / rundir.MANIFEST).exists() for rd, _, _ in runs):
+    complete run, as the study's results file in ``results_dir`` recorded the same scene, or
+    else another study's file (a point two sweeps share, recorded by the other)."""
+    file, own = recorded_rows(results_dir, name) if results_dir is not None else (None, {})
+    rows = {k: (v, file) for k, v in own.items()}
+    if results_dir is not None and any(rd.name not in rows and not (rd / rundir.MANIFEST).exists()
+                                       for rd, _, _ in runs):
+        rows = {**found.rows_anywhere(results_dir), **rows}
+    if file is not None and not own and not any((rd / rundir.MANIFEST).exists() for rd, _, _ in runs):
         # nothing of it here but a results file with no per-run rows: the study as that file has it
         found.as_recorded[name] = file
         return
@@ -180,11 +199,12 @@ def _add_sweep(found: _Found, path: Path, name: str, runs: list[tuple[Path, dict
         try:
             rec = read_run(rd, name, overrides)
         except RunDirError as e:
-            if rd.name not in rows:  # (rows come from ``file``)
+            if rd.name not in rows:
                 bad.append(f"point {tag}: {e}")
                 continue
-            rec = record_from_row(rows[rd.name], rd, name, overrides, file)
-            found.recorded[name] = str(file)
+            row, src = rows[rd.name]
+            rec = record_from_row(row, rd, name, overrides, src)
+            found.note_recorded(name, src)
         found.add(name, rec)
     if bad and not allow_incomplete:
         raise RunDirError(f"{path}: {len(bad)} of {len(runs)} points are not complete runs "
@@ -217,7 +237,7 @@ def _add_results_file(found: _Found, path: Path, runs_root: Path) -> None:
             rec = read_run(rd, name, overrides)
         except RunDirError:
             rec = record_from_row(row, rd, name, overrides, path)
-            found.recorded[name] = str(path)
+            found.note_recorded(name, path)
         found.add(name, rec)
 
 

@@ -5,8 +5,9 @@
 # difference. The same drum as drum_endwalls.yaml's 5 d point (drum_base.yaml, plates at the
 # stated 0.45), each point its own fill; the slow points at 7 MPa with a quarter turn of
 # spin-up and a quarter measured, as in drum_reference.yaml (drum_soft.yaml: the softer drum
-# reads the same angle within its error). Fr 1e-2 is drum_endwalls.yaml's 5 d point
-# (42.70 +/- 0.23 deg) and drum_gravity.yaml's at 25 g.
+# reads the same angle within its error). The Fr 1e-2 point is drum_endwalls.yaml's 5 d point
+# (the same scene, so the same run: it runs once; 42.70 +/- 0.23 deg), listed here so that the
+# series is whole; drum_gravity.yaml has it at 25 g.
 # Cost on one core (8 500 grains, ~2.7e6 particle-steps/s): Fr 0.1 ~10 min, 5e-2 ~13 min,
 # Fr 1e-3 ~10 min, 1e-4 ~35 min (granflow sweep --dry-run).
 #   make drum      (granflow sweep inputs/validation/drum_thin.yaml --out runs)
@@ -16,6 +17,7 @@ base: drum_base.yaml
 points:
   - {geometry.length: 0.005, geometry.froude: 1.0e-1, run.seed: 206}
   - {geometry.length: 0.005, geometry.froude: 5.0e-2, run.seed: 205}
+  - {geometry.length: 0.005}
   - {geometry.length: 0.005, geometry.froude: 1.0e-3, run.seed: 203, run.rotate.spinup_turns: 0.25,
      run.rotate.duration_turns: 0.25, material.youngs_modulus: 7.0e+6}
   - {geometry.length: 0.005, geometry.froude: 1.0e-4, run.seed: 204, run.rotate.spinup_turns: 0.25,
