@@ -352,6 +352,22 @@ def headline_drum(results: Path = RESULTS) -> str:
     return "; ".join(parts) if parts else "no point has finished yet"
 
 
+@block("headline-thin", source("drum-thin"))
+def headline_thin(results: Path = RESULTS) -> str:
+    """README: the reference series in the 5 d drum against the reference, with the report's verdicts."""
+    ref = reference_angles()
+    data = study(results, "drum-thin")
+    parts = []
+    for r in sorted(data["runs"], key=lambda r: r["results"]["froude"]):
+        res = r["results"]
+        a, ae = ref.get(fr_key(res["froude"]), (math.nan, math.nan))
+        parts.append(f"Fr {fr_text(res['froude'])} {unc(res['angle_deg'], res['angle_stderr_deg'])} deg against "
+                     f"{unc(a, ae)} ({res['angle_deg'] - a:+.1f})")
+    verdicts = [c["pass"] for c in data["checks"] if c["check"].startswith("angle at Fr")]
+    return (", ".join(parts) + f"; {sum(v is True for v in verdicts)} of {len(verdicts)} within the 3 deg band with "
+            "the errors counted" if parts else "no point has finished yet")
+
+
 def _study_table(results: Path, name: str, title: str) -> str:
     """A study's table whose title starts with ``title``, as the report shows it (markdown)."""
     tab = next(t for t in study(results, name)["tables"] if t["title"].startswith(title))
@@ -389,6 +405,8 @@ for _args in (
          "The reference drum with its end plates lined with beads, as its curved wall is (5 d and 20 mm)."),
         ("drum-rolling-table", "drum-rolling", "Dynamic angle",
          "The reference drum on LAMMPS with the reference code's rolling torque (kinematics and walls; 5 d and 20 mm)."),
+        ("drum-thin-table", "drum-thin", "Dynamic angle",
+         "The reference series in a drum 5 grains thick (plates 5 mm apart)."),
         ("drum-prediction-table", "drum-prediction-calibrated-pile-mu-s", "Dynamic angle",
          "The blind drum prediction at the sliding friction calibrated on the pile.")):
     _table_block(*_args)
