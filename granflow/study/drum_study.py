@@ -50,12 +50,13 @@ def tumbler_study(name: str, source: str, recs: list[RunRecord], ref: DrumRefere
                         f"{scatter.dof} degrees of freedom), added in quadrature to the error of every single fill.")
     mine = {str(r.run_dir.resolve()) for p in pts for r in p.records}
     elsewhere = [r for r in (everything or []) if r.kind == "tumbler" and str(r.run_dir.resolve()) not in mine]
-    in_series = endwall_series(st, pts, points(elsewhere, scatter) if elsewhere else [], ref)
+    theirs = points(elsewhere, scatter) if elsewhere else []  # the report's other drums, as points
+    in_series = endwall_series(st, pts, theirs, ref)
     # a point of an end-wall series answers how the plates move the angle; only a drum of the
     # reference's set-up is compared with the reference
     _reference(st, [p for p in pts if id(p) not in in_series], ref)
     _collapse(st, pts, ref)
-    others = _other_material(st, pts, everything or [], scatter, ref)
+    others = _other_material(st, pts, theirs, ref)
     if recs:
         st.tables.append(_setup_table(recs, ref.setup))
     if pts:
@@ -75,16 +76,12 @@ COMPARED_KEYS = {"material.rolling_friction": ("rolling friction", "mu_r", 1.0, 
                  "material.youngs_modulus": ("Young's modulus", "E", 1e-6, " MPa")}
 
 
-def _other_material(st: Study, pts: list[Point], everything: Sequence[RunRecord], scatter: Any,
-                    ref: DrumReference) -> list[Point]:
-    """The same drums elsewhere in the report that differ in one of ``COMPARED_KEYS`` (and their
-    fills): a table per key, with the difference and its error beside the reference; the
-    points, for the figure."""
-    mine = {str(r.run_dir.resolve()) for p in pts for r in p.records}
-    rest = [r for r in everything if r.kind == "tumbler" and str(r.run_dir.resolve()) not in mine]
-    if not rest or not pts:
+def _other_material(st: Study, pts: list[Point], theirs: list[Point], ref: DrumReference) -> list[Point]:
+    """The same drums elsewhere in the report (``theirs``) that differ in one of ``COMPARED_KEYS``
+    (and their fills): a table per key, with the difference and its error beside the reference;
+    the points, for the figure."""
+    if not theirs or not pts:
         return []
-    theirs = points(rest, scatter)
     shown: list[Point] = []
     for dotted, (what, symbol, scale, unit) in COMPARED_KEYS.items():
         rows, pairs = _beside(pts, theirs, dotted, lambda v: f"{symbol} " + fmt_num(
