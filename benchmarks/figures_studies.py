@@ -490,7 +490,8 @@ def endwall_series(results: Path, fr: float = 1e-2) -> Any:
                 recs.append(collect.record_from_row(row, Path(name), str(data.get("study")), {}, path))
     scatter = drum_points.fill_scatter(recs)
     own = [r for r in recs if r.study == "drum-endwalls"]
-    rest = [r for r in recs if r.run_dir.name not in {o.run_dir.name for o in own}]
+    mine = {o.run_dir.name for o in own}
+    rest = [r for r in recs if r.run_dir.name not in mine]
     for ser in drum_endwalls.series(drum_points.points(own, scatter), drum_points.points(rest, scatter)):
         if fr_key(ser.plated[0][1].froude) == fr_key(fr):
             return ser
@@ -503,7 +504,7 @@ def endwall_line(results: Path, fr: float = 1e-2) -> tuple[list[float], dict[str
     L at the reference's angle [d])}, and "supported": the form the points support; what the
     points are: how many, at which g and Young's modulus)."""
     from granflow.study import drum as dm
-    from granflow.study.drum_endwalls import modulus_mpa
+    from granflow.study.drum_points import modulus_mpa
 
     ser = endwall_series(results, fr)
     if ser is None:

@@ -10,7 +10,7 @@ from typing import Any, Sequence
 
 from . import drum as dm
 from . import drum_figures as figs
-from .drum_points import ENDWALL_KEYS, FILL_KEYS, Point, grouped, mean_diameter, scene_key, setup_label
+from .drum_points import ENDWALL_KEYS, FILL_KEYS, Point, grouped, mean_diameter, modulus_mpa, scene_key, setup_label
 from .model import Check, Study, Table, fmt_num, pm, status_of
 from .reference import DrumReference
 
@@ -33,12 +33,6 @@ def _plated(pts: Sequence[Point]) -> tuple[list[tuple[float, Point]], list[Point
             plated.append((d / float(geo["length"]), p))
     plated.sort(key=lambda t: -t[0])
     return plated, periodic
-
-
-def modulus_mpa(p: Point) -> float | None:
-    """The point's Young's modulus [MPa] (None where its scene does not say)."""
-    e = (p.first.scene.get("material") or {}).get("youngs_modulus")
-    return None if e is None else float(e) / 1e6
 
 
 @dataclass

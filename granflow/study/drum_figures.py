@@ -12,7 +12,7 @@ from granflow.view import picture
 from granflow.view.canvas import figure, png
 
 from . import drum as dm
-from .drum_points import Point, mean_diameter, setup_label
+from .drum_points import Point, mean_diameter, modulus_mpa, setup_label
 from .model import Figure
 from .reference import DrumReference
 
@@ -85,8 +85,8 @@ def endwall(plated: Sequence[tuple[float, Point]], periodic: Sequence[Point], fi
     xs = [x for x, _ in plated]
     kinds: dict[str, list[tuple[float, Point]]] = {}  # pooled series: one marker per g and stiffness
     for x, p in plated:
-        e = (p.first.scene.get("material") or {}).get("youngs_modulus")
-        kinds.setdefault(f"{p.gravity_g:g} g" + ("" if e is None else f", E {float(e) / 1e6:g} MPa"), []).append((x, p))
+        e = modulus_mpa(p)
+        kinds.setdefault(f"{p.gravity_g:g} g" + ("" if e is None else f", E {e:g} MPa"), []).append((x, p))
     for i, (what, these) in enumerate(kinds.items()):
         ax.errorbar([x for x, _ in these], [p.angle_deg for _, p in these],
                     yerr=[p.error_deg or 0.0 for _, p in these], fmt="osv^<>"[i % 6], color=f"C{[0, 1, 3, 4, 5, 6][i % 6]}",

@@ -151,6 +151,12 @@ class Point:
         return float(np.mean(vals)) if vals else None
 
 
+def modulus_mpa(p: Point) -> float | None:
+    """The point's Young's modulus [MPa] (None where its scene does not say)."""
+    e = (p.first.scene.get("material") or {}).get("youngs_modulus")
+    return None if e is None else float(e) / 1e6
+
+
 def usable(recs: Sequence[RunRecord]) -> tuple[list[RunRecord], list[str]]:
     """The tumbler runs with an angle and a Froude number, each run once (two sweeps may share
     a run directory), and notes on those left out."""
