@@ -22,5 +22,18 @@ points:
      run.rotate.duration_turns: 0.25, material.youngs_modulus: 7.0e+6}
   - {geometry.length: 0.005, geometry.froude: 1.0e-4, run.seed: 204, run.rotate.spinup_turns: 0.25,
      run.rotate.duration_turns: 0.25, material.youngs_modulus: 7.0e+6}
+  # A second fill at every Fr (the fill-to-fill scatter counted in each error bar, not
+  # assumed), and Fr 1e-2 at 5 and 25 g from their own fills: the collapse across g in this
+  # drum as a comparison of independent runs over the same turns (drum_gravity.yaml's 25 g
+  # point replays the 1 g point's fill). Cheapest first; ~2 core-hours in all.
+  - {geometry.length: 0.005, geometry.froude: 1.0e-4, run.seed: 214, run.rotate.spinup_turns: 0.25,
+     run.rotate.duration_turns: 0.25, material.youngs_modulus: 7.0e+6}
+  - {geometry.length: 0.005, run.seed: 212}
+  - {geometry.length: 0.005, geometry.froude: 5.0e-2, run.seed: 215}
+  - {geometry.length: 0.005, gravity: 5.0, run.seed: 217}
+  - {geometry.length: 0.005, geometry.froude: 1.0e-3, run.seed: 213, run.rotate.spinup_turns: 0.25,
+     run.rotate.duration_turns: 0.25, material.youngs_modulus: 7.0e+6}
+  - {geometry.length: 0.005, geometry.froude: 1.0e-1, run.seed: 216}
+  - {geometry.length: 0.005, gravity: 25.0, run.seed: 218}
 slurm:
   time: "02:00:00"
