@@ -25,7 +25,8 @@ points:
   # A second fill at every Fr (the fill-to-fill scatter counted in each error bar, not
   # assumed), and Fr 1e-2 at 5 and 25 g from their own fills: the collapse across g in this
   # drum as a comparison of independent runs over the same turns (drum_gravity.yaml's 25 g
-  # point replays the 1 g point's fill). Cheapest first; ~2 core-hours in all.
+  # point replays the 1 g point's fill). Longest first, so that two workers end together;
+  # ~2.5 core-hours in all (granflow sweep --dry-run).
   - {geometry.length: 0.005, geometry.froude: 1.0e-4, run.seed: 214, run.rotate.spinup_turns: 0.25,
      run.rotate.duration_turns: 0.25, material.youngs_modulus: 7.0e+6}
   - {geometry.length: 0.005, run.seed: 212}
