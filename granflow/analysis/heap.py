@@ -12,7 +12,10 @@ line (gaps in the surface layer) are left out and the line fitted again, twice. 
 stand no higher than 1.5 d, or whose surface falls less than ``MIN_DROP_D`` d over the fitted
 range (a flat layer, or a ring higher away from the axis), are no heap (:class:`NoHeap`). The angle is the mean of the sectors' angles, its error their
 standard deviation over sqrt(sectors); one line through every sector's profile is given too.
-Works on any LAMMPS or LIGGGHTS dump with positions (radii from a radius or diameter column,
+A heap between two parallel plates (a quasi-2D heap: ``ridge_gap``, the plates normal to y
+at y = cy +/- gap/2) is a ridge along y with two flanks falling in +x and -x: the distance is
+|x - cx| and the "sectors" are the strips one bead diameter wide between the plates on either
+side. Works on any LAMMPS or LIGGGHTS dump with positions (radii from a radius or diameter column,
 or ``diameter``). Lengths in the dump's units (m for granflow's runs), angles in degrees.
 """
 
@@ -66,6 +69,7 @@ class HeapAngle:
     line_rms_d: float  # of the profile about each sector's line, in bead diameters
     n_heap: int  # beads on the base
     diameter_m: float
+    ridge_gap_m: float | None = None  # a heap between plates this far apart: distances are |x - cx|
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -76,18 +80,28 @@ class HeapAngle:
 
 def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0, 0.0), base_z: float = 0.0,
                diameter: float | None = None, sectors: int = SECTORS, inner: float = INNER,
-               outer: float = OUTER) -> HeapAngle:
+               outer: float = OUTER, ridge_gap: float | None = None) -> HeapAngle:
     """The heap's angle of repose in ``frame``: beads within ``base_radius`` (+ 1 d) of the
-    vertical axis through ``center`` (x, y) and above ``base_z`` - d/2 make the heap."""
+    vertical axis through ``center`` (x, y) and above ``base_z`` - d/2 make the heap; with
+    ``ridge_gap`` [m] the heap is a ridge between plates normal to y (beads within gap/2 + 1 d
+    of y = center[1] and within ``base_radius`` + 1 d of x = center[0]; ``sectors`` unused)."""
     if not 0 <= inner < outer <= 1:
         raise AnalysisError(f"need 0 <= inner < outer <= 1, got {inner}, {outer}")
+    if ridge_gap is not None and not ridge_gap > 0:
+        raise AnalysisError(f"the plates' gap must be above 0, got {ridge_gap:g}")
     r = frame.radii(diameter)
     if r is None:
         raise AnalysisError(f"{frame.source}: no radius or diameter column; pass the bead diameter")
     xyz = frame.positions()
     d = float(2 * np.median(r)) if len(r) else 0.0
-    rho = np.hypot(xyz[:, 0] - center[0], xyz[:, 1] - center[1])
-    on = (xyz[:, 2] > base_z - 0.5 * d) & (rho <= base_radius + d)
+    u, v = xyz[:, 0] - center[0], xyz[:, 1] - center[1]
+    if ridge_gap is None:
+        rho = np.hypot(u, v)
+        on = (xyz[:, 2] > base_z - 0.5 * d) & (rho <= base_radius + d)
+    else:
+        rho = np.abs(u)
+        on = (xyz[:, 2] > base_z - 0.5 * d) & (rho <= base_radius + d) & (np.abs(v) <= ridge_gap / 2 + d)
+        v = v + ridge_gap / 2  # the strips' edges on the plates
     if on.sum() < 20:
         raise AnalysisError(f"{frame.source}: only {int(on.sum())} beads on the base: no heap to measure")
     lowest = float((xyz[on, 2] - r[on]).min()) - base_z
@@ -96,13 +110,19 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
                             f"(the lowest bottom is {lowest / d:.3g} bead diameters above it): the beads are still "
                             "falling, or the base is elsewhere (give its height)")
     rho, top = rho[on], xyz[on, 2] + r[on] - base_z
-    cell = np.floor(np.column_stack([xyz[on, 0] - center[0], xyz[on, 1] - center[1]]) / d).astype(np.int64)
+    cell = np.floor(np.column_stack([u[on], v[on]]) / d).astype(np.int64)
     keys, inv = np.unique(cell, axis=0, return_inverse=True)
     col_top = np.full(len(keys), -np.inf)
     np.maximum.at(col_top, inv.ravel(), top)
     cx, cy = (keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d
-    col_rho = np.hypot(cx, cy)
-    col_sec = np.minimum(((np.arctan2(cy, cx) + math.pi) / (2 * math.pi) * sectors).astype(int), sectors - 1)
+    if ridge_gap is None:
+        col_rho = np.hypot(cx, cy)
+        col_sec = np.minimum(((np.arctan2(cy, cx) + math.pi) / (2 * math.pi) * sectors).astype(int), sectors - 1)
+    else:  # a strip one d wide between the plates, on either side of the ridge
+        rows = max(1, int(round(ridge_gap / d)))
+        col_rho = np.abs(cx)
+        col_sec = np.clip(keys[:, 1], 0, rows - 1) * 2 + (cx > 0)
+        sectors = 2 * rows
     # the foot: where columns stop standing more than 1.5 d above the base (or the base's edge)
     tall = col_rho[col_top > 1.5 * d]
     if tall.size == 0:
@@ -131,7 +151,8 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
         xs.append(col_rho[ok])
         ys.append(col_top[ok])
     if len(angles) < 3:
-        raise AnalysisError(f"{frame.source}: fewer than 3 sectors hold a flank profile")
+        raise AnalysisError(f"{frame.source}: fewer than 3 " + ("sectors" if ridge_gap is None else "strips")
+                            + " hold a flank profile")
     a = np.array(angles)
     slope_all, icpt_all = np.polyfit(np.concatenate(xs), np.concatenate(ys), 1)
     drop = -slope_all * (outer - inner) * foot / d  # the flank's fall over the fitted range [d]
@@ -146,4 +167,4 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     rms = float(np.sqrt(np.mean(np.concatenate(resid) ** 2)) / d)
     return HeapAngle(float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))), tuple(float(x) for x in a),
                      math.degrees(math.atan(-slope_all)), float(icpt_all), (inner * foot, outer * foot),
-                     float(col_top.max()), foot, rms, int(on.sum()), d)
+                     float(col_top.max()), foot, rms, int(on.sum()), d, ridge_gap)

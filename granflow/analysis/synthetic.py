@@ -315,3 +315,31 @@ def heap(angle_deg: float, base_radius: float, d: float, seed: int = 0, packing:
             "radius": np.full(k, d / 2)}
     return SynthFrame(0, data, lo=(-base_radius - d, -base_radius - d, -d),
                       hi=(base_radius + d, base_radius + d, height + d))
+
+
+def ridge(angle_deg: float, half_width: float, gap: float, d: float, seed: int = 0, packing: float = 0.6,
+          roughness: float = 0.3) -> SynthFrame:
+    """A heap between two plates normal to y at y = +/- ``gap`` / 2: a ridge of beads of
+    diameter ``d`` along y on the plane z = 0, its two flanks at ``angle_deg`` falling to
+    x = +/- ``half_width``; a surface layer resting on z = tan(angle) (W - |x|) as in
+    :func:`heap`, above a random bulk at the number density of ``packing``."""
+    rng = np.random.default_rng(seed)
+    t = math.tan(math.radians(angle_deg))
+    height = t * half_width
+    yc = gap / 2 - d / 2  # centres stay off the plates
+    n_layer = int(1.15 * 2 * half_width * gap / d**2)
+    x = rng.uniform(-half_width, half_width, n_layer)
+    y = rng.uniform(-yc, yc, n_layer)
+    z_layer = t * (half_width - np.abs(x)) - d / 2 - roughness * d * rng.uniform(0, 1, n_layer)
+    layer = z_layer >= d / 2
+    n_box = int(packing * 2 * half_width * gap * height / (math.pi / 6 * d**3))
+    bx, by = rng.uniform(-half_width, half_width, n_box), rng.uniform(-yc, yc, n_box)
+    bz = rng.uniform(d / 2, max(height, d), n_box)
+    bulk = bz + 1.5 * d <= t * (half_width - np.abs(bx))
+    x = np.concatenate([bx[bulk], x[layer]])
+    y = np.concatenate([by[bulk], y[layer]])
+    z = np.concatenate([bz[bulk], z_layer[layer]])
+    k = len(x)
+    data = {"id": np.arange(1, k + 1, dtype=float), "type": np.ones(k), "x": x, "y": y, "z": z,
+            "radius": np.full(k, d / 2)}
+    return SynthFrame(0, data, lo=(-half_width - d, -gap / 2, -d), hi=(half_width + d, gap / 2, height + d))

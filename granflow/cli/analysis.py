@@ -99,8 +99,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "of a grid one diameter wide, a line fitted to the flank in each of 16 sectors of azimuth "
                     "between 25 and 70 percent of the foot's radius; the angle is the sectors' mean, its error their "
                     "spread over sqrt(sectors). Beads that make no heap (scattered, a flat layer, a ring) are "
-                    "said to, with no angle.",
-        epilog="example: granflow heap runs/pile-*/heap.dump --base-radius 0.02")
+                    "said to, with no angle. A heap between two plates normal to y (--plate-gap) is a ridge: "
+                    "its flanks fall in +x and -x, fitted against |x - X| in strips one diameter wide.",
+        epilog="examples: granflow heap runs/pile-*/heap.dump --base-radius 0.02; between plates 5 mm apart: "
+               "granflow heap heap.dump --base-radius 0.02 --plate-gap 0.005")
     sp.add_argument("paths", nargs="+", metavar="PATH", help="dump file(s) or glob(s) (.gz allowed)")
     sp.add_argument("--base-radius", required=True, type=float, metavar="R",
                     help="radius [m] of the base the heap stands on: beads within R + 1 d of the axis make the heap")
@@ -112,6 +114,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sp.add_argument("--frame", type=int, default=-1,
                     help="frame to read (index after sorting by timestep; default -1, the last)")
     sp.add_argument("--sectors", type=int, default=16, help="sectors of azimuth (default 16)")
+    sp.add_argument("--plate-gap", type=float, metavar="G",
+                    help="the heap stands between two plates normal to y, G [m] apart about y = Y: a ridge "
+                         "(--base-radius is then the base's half-length in x)")
     sp.add_argument("--json", action="store_true", help="print the result as JSON")
     sp.set_defaults(func=cmd_heap)
 
@@ -229,6 +234,8 @@ def cmd_heap(args: argparse.Namespace) -> int:
         raise AnalysisError(f"--base-radius must be above 0, got {args.base_radius:g}")
     if args.sectors < 3:
         raise AnalysisError(f"--sectors must be at least 3, got {args.sectors}")
+    if args.plate_gap is not None and args.plate_gap <= 0:
+        raise AnalysisError(f"--plate-gap must be above 0, got {args.plate_gap:g}")
     with DumpSeries(args.paths) as series:
         n = len(series)
         if not -n <= args.frame < n:
@@ -236,7 +243,8 @@ def cmd_heap(args: argparse.Namespace) -> int:
         k = args.frame % n
         frame = next(iter(series.iter(k, k + 1)))
     try:
-        h = heap_angle(frame, args.base_radius, tuple(args.center), args.base_z, args.diameter, args.sectors)
+        h = heap_angle(frame, args.base_radius, tuple(args.center), args.base_z, args.diameter, args.sectors,
+                       ridge_gap=args.plate_gap)
     except NoHeap as e:
         if args.json:
             json.dump({"angle_deg": None, "no_heap": e.shape, "n_heap": e.n_on_base, "timestep": frame.timestep,
@@ -253,9 +261,11 @@ def cmd_heap(args: argparse.Namespace) -> int:
     print(f"heap: frame at timestep {frame.timestep}, axis at ({args.center[0]:g}, {args.center[1]:g}) m, "
           f"base top at z = {args.base_z:g} m, {h.n_heap} beads on the base (d = {h.diameter_m * 1e3:.3g} mm)")
     se = "n/a" if h.angle_stderr_deg is None else f"{h.angle_stderr_deg:.2f}"
-    print(f"static angle of repose: {h.angle_deg:.2f} +/- {se} deg over {len(h.per_sector_deg)} sectors "
+    parts = "strips" if args.plate_gap else "sectors"
+    print(f"static angle of repose: {h.angle_deg:.2f} +/- {se} deg over {len(h.per_sector_deg)} {parts} "
           f"(one line through all: {h.angle_fit_deg:.2f} deg)")
     lo, hi = h.fit_range_m
     print(f"heap: {h.height_m * 1e3:.3g} mm high, foot at {h.foot_radius_m * 1e3:.3g} mm; flank fitted from "
-          f"{lo * 1e3:.3g} to {hi * 1e3:.3g} mm from the axis, {h.line_rms_d:.2f} d rms about its lines")
+          f"{lo * 1e3:.3g} to {hi * 1e3:.3g} mm from the {'mid-plane' if args.plate_gap else 'axis'}, "
+          f"{h.line_rms_d:.2f} d rms about its lines")
     return 0

@@ -13,8 +13,10 @@ The disc's edge holds the heap's foot; what rolls off falls onto a catch tray be
 lid. Once settled (kinetic energy, as every kind) the beads are dumped (``heap.dump``) and the
 heap's flank angle is measured (:func:`granflow.analysis.heap.heap_angle`). The base is rough
 (``base: beads``, one layer of fixed beads the grains' size, meeting the grains with the
-particle-particle material) or smooth (a flat wall with the wall material). SI units; the
-base's top at z = 0.
+particle-particle material) or smooth (a flat wall with the wall material). With
+``plate_gap`` two flat vertical plates of the wall material stand across the base at
+y = +/- gap/2 and cut the lift cylinder: the heap is a ridge between them (a quasi-2D heap,
+as in a thin cell), its two flanks falling in +x and -x. SI units; the base's top at z = 0.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from granflow.core.fields import Positive, Strict
+from granflow.core.fields import Positive, Strict, added
 
 from .base import PACKING_FRACTION, Common, Fail, Kind, Setup, Warn, steps
 from .shapes import Mesh, base_beads, cylinder_z, disc, segments_for
@@ -60,6 +62,9 @@ class Pile(Strict):
     #: the steepest heap the poured amount must build over the whole base [deg]: sets the
     #: particle count when particles.count is not given (what a flatter heap cannot hold rolls off)
     heap_angle_max: Annotated[float, Field(gt=5, lt=70, allow_inf_nan=False)] = 40.0
+    #: m, two flat plates of the wall material normal to y, this far apart (faces), across the
+    #: base: a quasi-2D heap between them (None: an open, conical heap)
+    plate_gap: Positive | None = added(None)
 
     @model_validator(mode="after")
     def _base(self) -> "Pile":
@@ -70,6 +75,12 @@ class Pile(Strict):
         if self.cylinder_diameter is not None and self.cylinder_diameter >= self.base_diameter:
             raise ValueError(f"cylinder_diameter ({self.cylinder_diameter} m) must be smaller than "
                              f"base_diameter ({self.base_diameter} m)")
+        if self.plate_gap is not None:
+            if self.method != "lift":
+                raise ValueError("'plate_gap' is built with method: lift only (a pour between plates is not)")
+            if self.plate_gap >= (self.cylinder_diameter or self.base_diameter / 2):
+                raise ValueError(f"plate_gap ({self.plate_gap} m) must be narrower than the lift cylinder "
+                                 f"({self.cylinder_diameter or self.base_diameter / 2} m across): the plates cut it")
         return self
 
 
@@ -98,6 +109,8 @@ class PilePlan:
     cylinder_height: float = 0.0  # m
     lift_steps: int = 0  # steps the cylinder rises
     rest_max_chunks: int = 0  # settle chunks after the lift, at most
+    plate_gap: float = 0.0  # m between the plates (0: none)
+    insert_halfx: float = 0.0  # m, between plates: the fill block's half-width in x (in y: the gap)
 
 
 class PileKind(Kind):
@@ -121,6 +134,9 @@ class PileKind(Kind):
             fail("run.heap.pour_radius", f"{heap.pour_radius} m: the pour column must be wider than a particle")
         if geo.method == "lift" and (geo.cylinder_diameter or geo.base_diameter / 2) < 6 * d_max:
             fail("geometry.cylinder_diameter", "the lift cylinder must hold at least 6 particles across")
+        if geo.plate_gap is not None and geo.plate_gap < 3 * d_max:
+            fail("geometry.plate_gap", f"{geo.plate_gap} m holds fewer than 3 of the largest particles "
+                 f"({d_max:g} m) between the plates")
 
     def check_plan(self, scene: Any, plan: Any, fail: Fail) -> None:
         pp = plan.kind
@@ -139,31 +155,44 @@ class PileKind(Kind):
         return geo.base_diameter / 2 * math.tan(math.radians(geo.heap_angle_max)) + d
 
     def fill_volume(self, scene: Any) -> float:
+        """The steepest heap over the whole base [m^3]: a cone, or between plates a ridge."""
         geo = scene.geometry
         r = geo.base_diameter / 2
-        return math.pi / 3 * r**2 * r * math.tan(math.radians(geo.heap_angle_max))
+        t = math.tan(math.radians(geo.heap_angle_max))
+        if geo.plate_gap is not None:
+            return r * r * t * geo.plate_gap
+        return math.pi / 3 * r**2 * r * t
 
     def plan(self, scene: Any, c: Common) -> tuple[PilePlan, Setup]:
         geo, heap = scene.geometry, scene.run.heap
         rb = geo.base_diameter / 2
         bead = (geo.base_bead_diameter or c.d_mean) if geo.base == "beads" else 0.0
-        n_base = len(base_beads(rb, bead / 2)) if bead else 0
+        n_base = len(_base(rb, bead, geo.plate_gap or 0.0)) if bead else 0
         tray_z = -max(rb, 10 * c.d_max)
         tray_r = rb + abs(tray_z) + 10 * c.d_max
         extra: dict[str, Any] = {}
         if geo.method == "lift":
             r_c = (geo.cylinder_diameter or geo.base_diameter / 2) / 2
             r_in = r_c - 0.03 * c.d_max
+            gap = geo.plate_gap or 0.0
+            if gap:  # the fill block inside the cylinder between the plates
+                half_y = gap / 2 - 0.03 * c.d_max
+                extra["insert_halfx"] = math.sqrt(r_in**2 - half_y**2)
+                a_ins = 2 * (extra["insert_halfx"] - 0.5 * c.d_max) * 2 * (half_y - 0.5 * c.d_max)
+                a_bed = _circle_in_strip(r_c, gap)
+            else:
+                a_ins, a_bed = math.pi * (r_in - 0.5 * c.d_max) ** 2, math.pi * r_c**2
             # loose insertion at INSERT_PACKING, settling to PACKING_FRACTION
-            h_ins = c.n * c.v_mean / (INSERT_PACKING * math.pi * (r_in - 0.5 * c.d_max) ** 2)
-            h_bed = c.n * c.v_mean / (PACKING_FRACTION * math.pi * r_c**2) + c.d_max
+            h_ins = c.n * c.v_mean / (INSERT_PACKING * a_ins)
+            h_bed = c.n * c.v_mean / (PACKING_FRACTION * a_bed) + c.d_max
             h_cyl = h_ins + 2 * c.d_max
             rise = h_bed + 3 * c.d_max  # the cylinder's bottom edge clears the bed
             zlo, zhi, r_ins = 0.03 * c.d_max, h_ins, r_in
             pour_time, per_round = ROUND_S, 0
             lid = h_cyl + rise + 3 * c.d_max
-            extra = {"cylinder_radius": r_c, "cylinder_height": h_cyl, "lift_steps": steps(rise / heap.lift_speed, c.dt),
-                     "rest_max_chunks": max(1, int(math.ceil(scene.run.settle.max_time / scene.run.settle.check_interval)))}
+            extra.update(cylinder_radius=r_c, cylinder_height=h_cyl, lift_steps=steps(rise / heap.lift_speed, c.dt),
+                         rest_max_chunks=max(1, int(math.ceil(scene.run.settle.max_time / scene.run.settle.check_interval))),
+                         plate_gap=gap)
             v_exp = max(math.sqrt(2 * c.g * h_bed), heap.lift_speed)
         else:
             r_ins = (heap.pour_radius if heap.pour_radius is not None else 3 * c.d_max) - 0.03 * c.d_max
@@ -187,7 +216,7 @@ class PileKind(Kind):
         pp = plan.kind
         if not pp.base_bead_diameter:
             return None
-        return base_beads(pp.base_radius, pp.base_bead_diameter / 2), pp.base_bead_diameter
+        return _base(pp.base_radius, pp.base_bead_diameter, pp.plate_gap), pp.base_bead_diameter
 
     def fixed_atoms(self, plan: Any) -> int:
         return plan.kind.base_count
@@ -226,7 +255,10 @@ class PileKind(Kind):
                 "lid_z": pp.lid_z, "cylinder_radius": pp.cylinder_radius, "cylinder_height": pp.cylinder_height,
                 "lift_speed": scene.run.heap.lift_speed, "lift_steps": pp.lift_steps,
                 "rest_max_chunks": pp.rest_max_chunks,
-                "escape_floor_z": pp.tray_z - scene.particles.d_max}
+                "escape_floor_z": pp.tray_z - scene.particles.d_max,
+                "plates": bool(pp.plate_gap), "plate_gap": pp.plate_gap, "plate_half": pp.plate_gap / 2, "insert_halfx": pp.insert_halfx,
+                "insert_halfy": pp.plate_gap / 2 - 0.03 * d, "centre_halfx": pp.insert_halfx - 0.5 * d,
+                "centre_halfy": pp.plate_gap / 2 - 0.53 * d}
 
     def progress(self, scene: Any, plan: Any, step: int, phase: str, since) -> tuple[str | None, int | None]:
         """The lift in seconds of its whole rise (then the heap rests until it is still: no
@@ -247,7 +279,8 @@ class PileKind(Kind):
         common = {"kind": "pile", "n_poured": plan.n_particles, "method": scene.geometry.method,
                   "base_radius_m": plan.kind.base_radius, "gravity_m_s2": plan.g}
         try:
-            out = {**heap_angle(frame, plan.kind.base_radius).to_dict(), **common}
+            out = {**heap_angle(frame, plan.kind.base_radius, ridge_gap=plan.kind.plate_gap or None).to_dict(),
+                   **common}
         except NoHeap as e:  # the beads scattered: that is the run's answer, said, not an angle
             warnings.warn(f"{scene.name}: {e}", HeapWarning, stacklevel=2)
             out = {"angle_deg": None, "angle_stderr_deg": None, "regime": "no heap", "n_heap": e.n_on_base,
@@ -260,6 +293,8 @@ class PileKind(Kind):
             out.update(pour_height_m=plan.kind.insert_zlo, pour_rate_kg_s=scene.run.heap.pour_rate)
         else:
             out.update(cylinder_radius_m=plan.kind.cylinder_radius, lift_speed_m_s=scene.run.heap.lift_speed)
+            if plan.kind.plate_gap:
+                out["plate_gap_m"] = plan.kind.plate_gap
         return out
 
     def headline(self, results: dict[str, Any]) -> str:
@@ -282,6 +317,18 @@ class PileKind(Kind):
 
     def cut_outputs(self, run_dir: Path, plan: Any, ctx: dict[str, Any], step: int) -> None:
         (run_dir / HEAP).unlink(missing_ok=True)
+
+
+def _circle_in_strip(r: float, gap: float) -> float:
+    """Area [m^2] of a circle of radius ``r`` within the strip |y| <= gap / 2 through its centre."""
+    h = min(gap / 2, r)
+    return 2 * (h * math.sqrt(r * r - h * h) + r * r * math.asin(h / r))
+
+
+def _base(radius: float, bead: float, gap: float):
+    """The base's fixed beads [m]: the disc's, between plates only those under the slot."""
+    c = base_beads(radius, bead / 2)
+    return c[abs(c[:, 1]) <= gap / 2 + bead] if gap else c
 
 
 def _rest(scene: Any, plan: Any, frame: Any) -> dict[str, Any]:

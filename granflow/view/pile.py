@@ -30,11 +30,12 @@ def picture(run_dir: Path) -> Any:
     x, y, z, r = frame.column("x"), frame.column("y"), frame.column("z"), frame.radii()
     d = float(res.get("diameter_m") or 2 * np.median(r))
     rb = float(res["base_radius_m"])
+    gap = res.get("plate_gap_m")  # a ridge between plates normal to y: distances are |x|
     fig = figure(11.0, 4.4)
     side, prof = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     from matplotlib.collections import EllipseCollection
 
-    sl = (np.abs(y) <= 2 * d) & (z > -d)
+    sl = (np.abs(y) <= (gap / 2 if gap else 2 * d)) & (z > -d)
     side.add_collection(EllipseCollection(2e3 * r[sl], 2e3 * r[sl], np.zeros(int(sl.sum())), units="xy",
                                           offsets=np.column_stack([x[sl], z[sl]]) * 1e3,
                                           offset_transform=side.transData, facecolors="C0", edgecolors="none"))
@@ -49,32 +50,35 @@ def picture(run_dir: Path) -> Any:
                       label="fitted flank" if sgn > 0 else None)
     side.set_aspect("equal")
     side.set_xlim(-1.1e3 * rb, 1.1e3 * rb)
-    rho = np.hypot(x, y)
+    rho = np.abs(x) if gap else np.hypot(x, y)
     on = (z > -0.5 * d) & (rho <= rb + d)  # the beads on the base, as the reading takes them
+    if gap:
+        on &= np.abs(y) <= gap / 2 + d
     height = res.get("height_m") or (float((z[on] + r[on]).max()) if on.any() else d)
     side.set_ylim(-2e3 * d, 1e3 * (height + 3 * d))
     side.set_xlabel("x [mm]")
     side.set_ylabel("z [mm] (base at 0)")
-    side.set_title(f"a slab 4 d thick through the axis; {res['n_heap']} of {res['n_poured']} beads on the base",
+    side.set_title((f"the whole slot, {gap * 1e3:.3g} mm between the plates" if gap else
+                    "a slab 4 d thick through the axis") + f"; {res['n_heap']} of {res['n_poured']} beads on the base",
                    fontsize=9)
     side.legend(fontsize=7, loc="upper right")
-    cell = np.floor(np.column_stack([x[on], y[on]]) / d).astype(np.int64)
+    cell = np.floor(np.column_stack([x[on], y[on] + (gap / 2 if gap else 0.0)]) / d).astype(np.int64)
     keys, inv = np.unique(cell, axis=0, return_inverse=True)
     top = np.full(len(keys), -np.inf)
     np.maximum.at(top, inv.ravel(), z[on] + r[on])
-    crho = np.hypot((keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d)
+    crho = np.abs((keys[:, 0] + 0.5) * d) if gap else np.hypot((keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d)
     prof.plot(crho * 1e3, top * 1e3, ".", ms=2, color="0.4", label="highest bead top of each column")
     if heap:
         rr = np.linspace(lo, hi, 2)
         prof.plot(rr * 1e3, (res["intercept_m"] - t * rr) * 1e3, "r-", lw=2,
                   label=f"line over the fitted range: {res['angle_fit_deg']:.1f} deg")
         prof.axvspan(lo * 1e3, hi * 1e3, color="r", alpha=0.06)
-    prof.set_xlabel("distance from the axis [mm]")
+    prof.set_xlabel("distance from the ridge's mid-plane, |x| [mm]" if gap else "distance from the axis [mm]")
     prof.set_ylabel("height [mm]")
     prof.grid(alpha=0.3)
     prof.legend(fontsize=7)
     if heap:
-        prof.set_title(f"profile over all sectors; sector mean {res['angle_deg']:.2f} +/- "
+        prof.set_title(f"profile over all {'strips' if gap else 'sectors'}; {'strip' if gap else 'sector'} mean {res['angle_deg']:.2f} +/- "
                        f"{res.get('angle_stderr_deg') or 0:.2f} deg", fontsize=9)
         fig.suptitle(f"{scene.get('name', '')}: static angle of repose {res['angle_deg']:.2f} deg", fontsize=10)
     else:
