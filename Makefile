@@ -118,12 +118,13 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, the e
 	$(GRANFLOW) sweep $(VALIDATION)/drum_soft.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_thin.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
-pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights (~1.2 + 1.5 + 0.6 + 1.3 + 0.1 core-hours)
+pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights; heaps between two plates (~1.2 + 1.5 + 0.6 + 1.3 + 0.1 + 0.3 core-hours)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_lift.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_pour.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
+	$(GRANFLOW) sweep $(VALIDATION)/pile_plates.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
 calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~6 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
@@ -139,6 +140,6 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	  $(VALIDATION)/drum_gravity.yaml $(VALIDATION)/drum_plates.yaml $(VALIDATION)/drum_rolling.yaml \
 	  $(VALIDATION)/drum_endlining.yaml $(VALIDATION)/drum_soft.yaml $(VALIDATION)/drum_thin.yaml \
 	  $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml $(VALIDATION)/pile_grains.yaml \
-	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/pile_pour.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
+	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/pile_pour.yaml $(VALIDATION)/pile_plates.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
 	  $(or $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*),$(wildcard validation/results/drum-prediction-calibrated-pile-mu-*.json)) \
 	  --runs $(RUNS) --allow-incomplete -o validation/report --results validation/results

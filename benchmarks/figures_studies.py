@@ -399,6 +399,7 @@ for _args in (
         ("pile-grains-table", "pile-grains", "Static angle", "The heap against the grains' size spread (sd 0.1 and 0.067 mm)."),
         ("pile-lift-table", "pile-lift", "Static angle", "The heap at slower lifts of the cylinder (5 and 2.5 mm/s)."),
         ("pile-pour-table", "pile-pour", "Static angle", "The beads poured from 20.5, 15 and 9.5 mm."),
+        ("pile-plates-table", "pile-plates", "Static angle", "The heap between two plates 5, 10 and 15 mm apart."),
         ("drum-plates-table", "drum-plates", "Dynamic angle",
          "The 5 d reference drum with its plates at Chrono's combined friction (0.16), and at the first author's time step."),
         ("drum-endlining-table", "drum-endlining", "Dynamic angle",

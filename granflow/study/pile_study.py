@@ -19,7 +19,7 @@ from .reference import PileReference, load_pile_reference
 #: what the sensitivity table varies
 SET_UP_KEYS = ("geometry.method", "run.heap.lift_speed", "run.heap.pour_height", "run.heap.pour_rate",
                "geometry.base", "geometry.base_bead_diameter", "run.fill.max_time", "engine",
-               "material.rolling_model")
+               "material.rolling_model", "geometry.plate_gap")
 
 
 def build(name: str, source: str, recs: list[RunRecord], everything: list[RunRecord]) -> Study:
@@ -56,7 +56,8 @@ def _setup(r: RunRecord) -> str:
     model = "" if engine == "liggghts" and rolling in (None, "cdt") else f", {engine} {rolling or 'default'} rolling"
     law = _dig(r.scene, "particles.normal") or {}
     grains = f", grains sd {float(law['sd']) * 1e3:.2g} mm" if law.get("sd") else ""
-    return f"{base} base, {how}{model}{grains}"
+    plates = f", between plates {float(geo['plate_gap']) * 1e3:.3g} mm apart" if geo.get("plate_gap") else ""
+    return f"{base} base, {how}{model}{grains}{plates}"
 
 
 def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference) -> Study:
@@ -115,7 +116,8 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
              "diff ± sigma [deg]", "within band", "beads on the base / poured", "height [mm]",
              "flank rms [d]", "cost [core-h]"], rows,
             "Angle: the mean over 16 sectors of azimuth of a line fitted to the heap's flank (the top and the "
-            "foot left out), its error the sectors' spread over sqrt(16) (or the fills' standard error). sigma "
+            "foot left out; between plates, of strips one diameter wide on either side of the ridge), its error "
+            "their spread over sqrt(their number) (or the fills' standard error). sigma "
             "adds the measurement's error; a point passes only when |diff| + sigma is inside the band. The "
             f"reference's own simulation read {ref.simulated_deg:g} ± {ref.simulated_err_deg:g} deg; its method "
             f"is {ref.method}. 'no heap': the beads on the base make none (the note says why)."))

@@ -91,8 +91,14 @@ def picture(run_dir: Path) -> Any:
 def series(info: RunInfo) -> Series:
     """The settled heap, its base (mesh or fixed beads) and the catch tray."""
     scene, plan = info.scene, info.plan
-    meshes = scene.kind.meshes(scene, plan)
+    meshes = dict(scene.kind.meshes(scene, plan))
     beads = scene.kind.wall_beads(scene, plan)
     notes = [f"{scene.name}: heap on a base of radius {plan.kind.base_radius} m, top at z = 0; "
              "'tray' catches what rolls off the base"]
+    if gap := plan.kind.plate_gap:  # the deck's plates are primitive walls: drawn here as rectangles
+        x, z0, z1 = plan.kind.tray_radius, plan.kind.tray_z, plan.kind.lid_z
+        for name, y in (("plate_lo", -gap / 2), ("plate_hi", gap / 2)):
+            pts = np.array([[-x, y, z0], [x, y, z0], [x, y, z1], [-x, y, z1]])
+            meshes[name] = (pts, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64))
+        notes.append(f"'plate_lo', 'plate_hi': the plates {gap} m apart (the heap is a ridge between them)")
     return Series([info.run_dir / HEAP], plan.dt, lambda step: Scenery(dict(meshes), beads), notes)
