@@ -303,7 +303,7 @@ def test_a_point_another_studys_results_file_recorded_is_taken_from_that_file(ti
     inputs = collect.collect([sweep_dir], results_dir=results)
     [rec] = inputs.studies["mini"]
     assert rec.recorded == str(results / "other.json") and rec.results == data["runs"][0]["results"]
-    assert inputs.recorded == {"mini": str(results / "other.json")}
+    assert inputs.recorded == {"mini": {str(results / "other.json")}}
     (results / "other.json").unlink()  # and nowhere recorded: not a complete run
     with pytest.raises(RunDirError, match="no such run directory"):
         collect.collect([sweep_dir], results_dir=results)

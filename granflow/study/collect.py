@@ -57,7 +57,7 @@ class Inputs:
     sources: dict[str, str]
     skipped: dict[str, list[str]]
     calibrations: list[tuple[Path, dict[str, Any]]] = field(default_factory=list)  # (folder, calibration.json)
-    recorded: dict[str, str] = field(default_factory=dict)  # study -> the results file some of its runs came from
+    recorded: dict[str, set[str]] = field(default_factory=dict)  # study -> the results files some of its runs came from
     as_recorded: dict[str, Path] = field(default_factory=dict)  # study -> its results file, none of its runs here
 
 
@@ -149,7 +149,7 @@ class _Found:
     skipped: dict[str, list[str]] = field(default_factory=dict)
     seen: set[tuple[str, Path]] = field(default_factory=set)  # a run may belong to several studies, once to each
     calibrations: list[tuple[Path, dict[str, Any]]] = field(default_factory=list)
-    recorded: dict[str, str] = field(default_factory=dict)
+    recorded: dict[str, set[str]] = field(default_factory=dict)
     as_recorded: dict[str, Path] = field(default_factory=dict)
     anywhere: dict[str, tuple[dict[str, Any], Path]] | None = None  # every results file's rows, read once
 
@@ -163,8 +163,7 @@ class _Found:
         return self.anywhere
 
     def note_recorded(self, study: str, path: Path) -> None:
-        files = {f for f in self.recorded.get(study, "").split(", ") if f}
-        self.recorded[study] = ", ".join(sorted(files | {str(path)}))
+        self.recorded.setdefault(study, set()).add(str(path))
 
     def add(self, study: str, rec: RunRecord) -> None:
         if (study, rec.run_dir.resolve()) not in self.seen:

@@ -49,8 +49,8 @@ def build_report(inputs: Inputs, title: str = "granflow validation report") -> R
             for bad in inputs.skipped.get(name, []):
                 st.notes.append(f"left out (not a complete run): {bad}")
             if name in inputs.recorded:
-                n = sum(bool(r.recorded) for r in own)
-                st.notes.append(f"{n} of {len(own)} runs as {inputs.recorded[name]} recorded them: their run "
+                n, files = sum(bool(r.recorded) for r in own), ", ".join(sorted(inputs.recorded[name]))
+                st.notes.append(f"{n} of {len(own)} runs as {files} recorded them: their run "
                                 "directories are not on this machine (the same scenes, so the same runs; no picture "
                                 "of a single run for them)")
             studies.append(st)
