@@ -46,6 +46,12 @@ def write_cal(tmp_path: Path, **over) -> Path:
     ({"optimiser": "annealing"}, "optimiser 'annealing'"),
     ({"budget": 1}, "budget must be a whole number >= 2"),
     ({"scene": "nowhere.yaml"}, "no such scene file"),
+    ({"predict": [{"sweep": "cal.yaml", "set": {"geometry.length": "material.friction"}}]},
+     "set geometry.length: material.friction is not a parameter of this calibration"),
+    ({"predict": [{"sweep": "cal.yaml", "set": {}}]}, "'set' must map the sweep's scene keys to parameters"),
+    ({"predict": [{"sweep": "cal.yaml", "keys": {}}]}, "unknown key(s): keys"),
+    ({"predict": [{"sweep": "nowhere.yaml", "set": {"a.b": "material.rolling_friction"}}]},
+     "predict: no such sweep file nowhere.yaml"),
 ])
 def test_bad_calibration_files_are_refused_in_one_line(tmp_path, capsys, over, msg):
     path = write_cal(tmp_path, **over)
@@ -267,3 +273,22 @@ def test_cmaes_replays_the_same_generations_for_every_seed(seed):
     first = Search([0.0], [0.3], [(35.0, 0.8)], seed=seed).propose_cmaes([], 4)[0]
     again = Search([0.0], [0.3], [(35.0, 0.8)], seed=seed).propose_cmaes([], 4)[0]
     assert first == again
+
+
+def test_a_prediction_may_take_a_calibrated_value_under_another_key(tmp_path):
+    """A pile's plate gap predicts a drum's length: ``set`` maps the sweep's key to the parameter
+    (and only that key is set: the drum has no plate gap)."""
+    from granflow.calibrate.predict import predict
+
+    (tmp_path / "predict.yaml").write_text(yaml.safe_dump(
+        {"name": "tiny-prediction", "base": "drum.yaml", "points": [{"run.seed": 7}]}))
+    cal = load_calibration(write_cal(tmp_path, predict=[
+        {"sweep": "predict.yaml", "set": {"material.wall.friction": "material.rolling_friction"}}]))
+    assert cal.predict[0].keys == (("material.wall.friction", "material.rolling_friction"),)
+    seen: list = []
+    [folder_] = predict(cal, [0.123], tmp_path / "look", lambda sweep, todo: seen.extend(todo))
+    assert len(seen) == 1
+    base = yaml.safe_load((folder_ / "sweep.yaml").read_text())["base"]
+    assert base["material"]["wall"]["friction"] == 0.123
+    assert base["material"]["rolling_friction"] == yaml.safe_load((tmp_path / "drum.yaml").read_text())[
+        "material"]["rolling_friction"]  # not set under its own key

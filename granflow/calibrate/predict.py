@@ -1,5 +1,6 @@
 """A blind prediction: a calibration file's ``predict`` sweeps run with the calibrated values
-set in their base scene (named ``<sweep>-calibrated-<calibration>``), nothing else changed."""
+set in their base scene (under the parameters' keys, or the keys an entry's ``set`` maps to
+them), named ``<sweep>-calibrated-<calibration>``, nothing else changed."""
 
 from __future__ import annotations
 
@@ -23,15 +24,16 @@ def predict(cal: Calibration, x: Sequence[float], out_root: Path, runner: Callab
     are not run again."""
     out = []
     done = recorded_runs(skip_recorded) if skip_recorded is not None else {}
-    for f in cal.predict:
-        spec = load_sweep(f)
+    for pred in cal.predict:
+        spec = load_sweep(pred.path)
         base = copy.deepcopy(spec.base)
-        for p, v in zip(cal.parameters, x):
-            set_dotted(base, p.key, float(v))
+        value = {p.key: float(v) for p, v in zip(cal.parameters, x)}
+        keys = pred.keys or tuple((k, k) for k in value)
+        for scene_key, param in keys:
+            set_dotted(base, scene_key, value[param])
+        said = ", ".join(f"{k} = {value[p]:.4g}" + ("" if k == p else f" (the calibrated {p})") for k, p in keys)
         spec = dataclasses.replace(spec, base=base, name=f"{spec.name}-calibrated-{cal.name}",
-                                   description=f"{spec.description} (calibrated by {cal.name}: "
-                                               + ", ".join(f"{p.key} = {v:.4g}" for p, v in zip(cal.parameters, x))
-                                               + ")")
+                                   description=f"{spec.description} (calibrated by {cal.name}: {said})")
         sweep = build_sweep(spec, out_root)
         sweep.write()
         todo = [p for p in sweep.todo() if p.run_dir.name not in done]

@@ -20,6 +20,8 @@ of a scene with its measured value and error bar), the optimiser and the budget.
     expect:                             # optional: where the answer must land (a known-answer test)
       material.rolling_friction: [0.08, 0.10]
     predict: [drum_prediction.yaml]     # optional: sweeps to run with the calibrated values (--predict)
+    # or, where the prediction's scenes name the quantity otherwise (a pile's plate gap is a
+    # drum's length): {sweep: drum_thin_prediction.yaml, set: {geometry.length: geometry.plate_gap}}
 
 Every refusal is one line naming the key. SI units, as the scenes.
 """
@@ -47,6 +49,18 @@ OPTIMISERS = ("gp", "grid", "cmaes")
 
 class CalibrationError(GranflowError):
     """A calibration file is malformed or asks for what its scenes cannot give."""
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A sweep run with the calibrated values: each of its base scene's ``keys`` set to the
+    value of the parameter it names (default: every parameter under its own key)."""
+
+    path: Path
+    keys: tuple[tuple[str, str], ...] = ()  # (the sweep's scene key, the parameter's key)
+
+    def __str__(self) -> str:
+        return str(self.path)
 
 
 @dataclass(frozen=True)
@@ -84,7 +98,7 @@ class Calibration:
     tolerance: float
     seed: int
     source: Path
-    predict: tuple[Path, ...] = field(default=())  # sweep files to run with the calibrated values
+    predict: tuple[Prediction, ...] = field(default=())  # sweeps to run with the calibrated values
     expect: dict[str, tuple[float, float]] = field(default_factory=dict)  # key -> where the answer must land
 
     def scene_for(self, target: Target, x: tuple[float, ...], run_seed: int) -> dict[str, Any]:
@@ -147,12 +161,7 @@ def parse_calibration(raw: Any, src: Path) -> Calibration:
     predict = raw.get("predict") or []
     if not isinstance(predict, list):
         raise _fail(where, "'predict' must be a list of sweep files")
-    pred = []
-    for f in predict:
-        p = (base_dir / str(f)).resolve()
-        if not p.exists():
-            raise _fail(where, f"predict: no such sweep file {f}")
-        pred.append(p)
+    pred = [_prediction(item, base_dir, {p.key for p in params}, where) for item in predict]
     expect_raw = raw.get("expect") or {}
     if not isinstance(expect_raw, dict):
         raise _fail(where, "'expect' must map parameter keys to [low, high]")
@@ -170,6 +179,27 @@ def parse_calibration(raw: Any, src: Path) -> Calibration:
                        targets=targets, optimiser=opt, budget=budget, batch=batch, tolerance=float(tol),
                        seed=_int(raw.get("seed", 1), "seed", where, 0), source=src, predict=tuple(pred),
                        expect=expect)
+
+
+def _prediction(item: Any, base_dir: Path, params: set[str], where: str) -> Prediction:
+    """One ``predict`` entry: a sweep file, or {sweep: file, set: {scene key: parameter key}}."""
+    keys: dict[str, str] = {}
+    if isinstance(item, dict):
+        extra = set(item) - {"sweep", "set"}
+        if extra or "sweep" not in item:
+            raise _fail(where, "predict: an entry is a sweep file or {sweep: FILE, set: {SCENE_KEY: PARAMETER}}"
+                        + (f" (unknown key(s): {', '.join(sorted(map(str, extra)))})" if extra else ""))
+        keys = item.get("set") or {}
+        if not isinstance(keys, dict) or not keys:
+            raise _fail(where, f"predict: {item['sweep']}: 'set' must map the sweep's scene keys to parameters")
+        for k, v in keys.items():
+            if v not in params:
+                raise _fail(where, f"predict: {item['sweep']}: set {k}: {v} is not a parameter of this calibration")
+        item = item["sweep"]
+    p = (base_dir / str(item)).resolve()
+    if not p.exists():
+        raise _fail(where, f"predict: no such sweep file {item}")
+    return Prediction(p, tuple((str(k), str(v)) for k, v in keys.items()))
 
 
 def _int(v: Any, key: str, where: str, least: int) -> int:
