@@ -126,9 +126,10 @@ pile: setup ## the pile study (issue 19): heaps of the drum reference's grains a
 	$(GRANFLOW) sweep $(VALIDATION)/pile_pour.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_plates.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
-calibrate: setup ## rolling, then sliding friction calibrated on the measured pile; the blind drum prediction from the one that reaches it (issue 19; ~2 h on 2 cores + ~6 core-hours)
+calibrate: setup ## rolling, then sliding friction calibrated on the measured pile, then the cell's thickness with the material as stated; the blind drum predictions from those that reach it (issue 19; ~2.5 h on 2 cores + ~8 core-hours)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile.yaml --out $(RUNS)
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile_friction.yaml --out $(RUNS) --predict
+	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile_plates.yaml --out $(RUNS) --predict
 
 calibrate-bench: setup ## calibration on a known answer: gp, grid and CMA-ES on the default drum -> benchmarks/results/calibration.* (~1.5 core-hours)
 	$(PY) -m benchmarks.calibration --out $(RUNS)/bench/calibration
@@ -141,5 +142,7 @@ report: setup ## validation report of the finished study runs -> validation/repo
 	  $(VALIDATION)/drum_endlining.yaml $(VALIDATION)/drum_soft.yaml $(VALIDATION)/drum_thin.yaml \
 	  $(VALIDATION)/pile_reference.yaml $(VALIDATION)/pile_rolling.yaml $(VALIDATION)/pile_grains.yaml \
 	  $(VALIDATION)/pile_lift.yaml $(VALIDATION)/pile_pour.yaml $(VALIDATION)/pile_plates.yaml $(VALIDATION)/calibrate_pile.yaml $(VALIDATION)/calibrate_pile_friction.yaml \
+	  $(VALIDATION)/calibrate_pile_plates.yaml \
 	  $(or $(wildcard $(RUNS)/sweeps/drum-prediction-calibrated-pile-mu-*),$(wildcard validation/results/drum-prediction-calibrated-pile-mu-*.json)) \
+	  $(or $(wildcard $(RUNS)/sweeps/drum-thin-prediction-calibrated-pile-gap-*),$(wildcard validation/results/drum-thin-prediction-calibrated-pile-gap.json)) \
 	  --runs $(RUNS) --allow-incomplete -o validation/report --results validation/results

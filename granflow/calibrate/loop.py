@@ -165,6 +165,7 @@ def _record(cal: Calibration, evals: list[Evaluation], answer: Answer | None, do
         "answer": None if answer is None else asdict(answer),
         "expect": {k: list(v) for k, v in cal.expect.items()},
         "predict": [str(p) for p in cal.predict],
+        "predict_set": {str(p): dict(p.keys) for p in cal.predict if p.keys},  # a prediction's keys -> parameters
         "reached": bool(answer and all(answer.reached)),
         "converged": done,
     }

@@ -68,6 +68,8 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
                                  "surrogate (±2 sigma) and the target's band; below, chi2 and the answer with its "
                                  "interval.", base64.b64encode(png.read_bytes()).decode("ascii")))
     for p in (rec.get("predict") or []) if rec.get("reached") is not False else []:
+        keys = (rec.get("predict_set") or {}).get(p) or {}
+        under = "".join(f", {k} = the calibrated {v}" for k, v in keys.items())
         st.notes.append(f"blind prediction with the calibrated values: the sweep {Path(p).name} run with "
-                        "'granflow calibrate --predict' (its study is reported beside the others)")
+                        f"'granflow calibrate --predict'{under} (its study is reported beside the others)")
     return st
