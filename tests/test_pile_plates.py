@@ -96,4 +96,5 @@ def test_a_heap_between_plates_on_both_engines(tmp_path, engine):
     base = (run.run_dir / "base.txt").read_text().count("create_atoms")
     assert 0 < base < 0.5 * len(base_beads(0.025, 0.001))  # the base's beads under the slot only
     written = export(run.run_dir, tmp_path / "vtk")
-    assert "2 plate_lo, 3 plate_hi" in Path(written["walls"]).read_text()  # the plates drawn for ParaView
+    walls = Path(written["walls"]).read_text()
+    assert "1 plate_lo, 2 plate_hi" in walls and "cylinder" not in walls  # the plates drawn; the lifted cylinder gone

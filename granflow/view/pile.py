@@ -92,6 +92,7 @@ def series(info: RunInfo) -> Series:
     """The settled heap, its base (mesh or fixed beads) and the catch tray."""
     scene, plan = info.scene, info.plan
     meshes = dict(scene.kind.meshes(scene, plan))
+    meshes.pop("cylinder", None)  # the heap is dumped after the lift took the cylinder away
     beads = scene.kind.wall_beads(scene, plan)
     notes = [f"{scene.name}: heap on a base of radius {plan.kind.base_radius} m, top at z = 0; "
              "'tray' catches what rolls off the base"]
