@@ -14,6 +14,7 @@ from granflow.view.canvas import figure, png
 from .collect import RunRecord
 from .drum_points import FILL_KEYS, scene_key
 from .model import Check, Figure, Study, Table, engine_core_s, fmt_num, pm, status_of, study_shell
+from .pile_gap import gap_series, gap_table
 from .reference import PileReference, load_pile_reference
 
 #: what the sensitivity table varies
@@ -23,7 +24,7 @@ SET_UP_KEYS = ("geometry.method", "run.heap.lift_speed", "run.heap.pour_height",
 
 
 def build(name: str, source: str, recs: list[RunRecord], everything: list[RunRecord]) -> Study:
-    return pile_study(name, source, recs, load_pile_reference())
+    return pile_study(name, source, recs, load_pile_reference(), everything)
 
 
 def references() -> list[dict[str, str]]:
@@ -60,7 +61,19 @@ def _setup(r: RunRecord) -> str:
     return f"{base} base, {how}{model}{grains}{plates}"
 
 
-def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference) -> Study:
+def _mean(grp: Sequence[RunRecord]) -> tuple[float, float]:
+    """The fills' mean angle [deg] and its error: the larger of their own errors' mean (over
+    sqrt(fills)) and the fills' standard error."""
+    angles = [float(r.results["angle_deg"]) for r in grp]
+    mean = sum(angles) / len(angles)
+    own = math.sqrt(sum((r.results.get("angle_stderr_deg") or 0.0) ** 2 for r in grp) / len(grp) / len(grp))
+    sd = (math.sqrt(sum((a - mean) ** 2 for a in angles) / (len(angles) - 1) / len(angles))
+          if len(angles) > 1 else 0.0)
+    return mean, max(own, sd)
+
+
+def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference,
+               everything: Sequence[RunRecord] = ()) -> Study:
     st = study_shell(name, "pile", source, recs)
     groups: dict[str, list[RunRecord]] = {}
     no_heap: list[RunRecord] = []
@@ -78,12 +91,7 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
             st.notes.append(f"{r.label} ({_setup(r)}): {r.results.get('note')}")
     rows, pts = [], []
     for grp in groups.values():
-        angles = [float(r.results["angle_deg"]) for r in grp]
-        mean = sum(angles) / len(angles)
-        own = math.sqrt(sum((r.results.get("angle_stderr_deg") or 0.0) ** 2 for r in grp) / len(grp) / len(grp))
-        sd = (math.sqrt(sum((a - mean) ** 2 for a in angles) / (len(angles) - 1) / len(angles))
-              if len(angles) > 1 else 0.0)
-        err = max(own, sd)
+        mean, err = _mean(grp)
         diff = mean - ref.angle_deg
         sigma = math.hypot(err, ref.angle_err_deg)
         ok = abs(diff) + sigma <= ref.tolerance_deg
@@ -124,6 +132,9 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
     if pts:
         st.tables.append(_sensitivity(pts))
         st.figures.append(_fig(pts, ref))
+        gap = gap_series(pts, everything, _mean)
+        if gap is not None:
+            st.tables.append(gap_table(gap, ref.angle_deg, ref.angle_err_deg))
     for r in [r for r, _, _ in pts] + no_heap:
         if r.recorded:  # no run directory here to draw from (the study's note says so)
             continue
