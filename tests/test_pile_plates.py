@@ -73,6 +73,23 @@ def test_plates_are_checked_before_the_run():
         scene_from_dict(tiny(plate_gap=0.03))
     with pytest.raises(SceneError, match="geometry.plate_gap"):
         scene_from_dict(tiny(plate_gap=0.005))  # 2.5 beads
+    with pytest.raises(SceneError, match="'plates' is only used with plate_gap"):
+        scene_from_dict(tiny(plates="frictionless"))
+
+
+def test_frictionless_plates_take_the_third_material_type_on_both_engines():
+    """The control: the same ridge, its plates without friction (LIGGGHTS' type 3, LAMMPS' cap model)."""
+    from granflow.render.deck import deck_context, render_deck
+
+    lig = scene_from_dict(tiny(plate_gap=GAP, plates="frictionless"))
+    deck = render_deck(lig, deck_context(lig, mesh_files={k: f"meshes/{k}.stl" for k in ("tray", "cylinder")}))
+    assert "primitive type 3 yplane -0.005" in deck and "variable lining_type equal 4" in deck
+    d = tiny(plate_gap=GAP, plates="frictionless")
+    d["engine"] = "lammps"
+    lmp = scene_from_dict(d)
+    deck = render_deck(lmp, deck_context(lmp))
+    plates = next(line for line in deck.splitlines() if line.startswith("fix             wall_plates"))
+    assert "tangential mindlin NULL" in plates and plates.split("yplane")[0].rstrip().endswith(" 0.0")
 
 
 def test_an_open_pile_keeps_its_scene_hash():

@@ -65,6 +65,9 @@ class Pile(Strict):
     #: m, two flat plates of the wall material normal to y, this far apart (faces), across the
     #: base: a quasi-2D heap between them (None: an open, conical heap)
     plate_gap: Positive | None = added(None)
+    #: the plates' material: the wall material, or frictionless (no sliding, rolling or twisting
+    #: friction: the ridge's shape without the plates' hold, a control)
+    plates: Literal["wall", "frictionless"] = added("wall")
 
     @model_validator(mode="after")
     def _base(self) -> "Pile":
@@ -75,6 +78,8 @@ class Pile(Strict):
         if self.cylinder_diameter is not None and self.cylinder_diameter >= self.base_diameter:
             raise ValueError(f"cylinder_diameter ({self.cylinder_diameter} m) must be smaller than "
                              f"base_diameter ({self.base_diameter} m)")
+        if self.plates != "wall" and self.plate_gap is None:
+            raise ValueError("'plates' is only used with plate_gap")
         if self.plate_gap is not None:
             if self.method != "lift":
                 raise ValueError("'plate_gap' is built with method: lift only (a pour between plates is not)")
@@ -221,6 +226,9 @@ class PileKind(Kind):
     def fixed_atoms(self, plan: Any) -> int:
         return plan.kind.base_count
 
+    def frictionless_walls(self, scene: Any) -> bool:
+        return scene.geometry.plate_gap is not None and scene.geometry.plates == "frictionless"
+
     def bed_depth(self, scene: Any, plan: Any) -> float:
         return self.apex(scene, plan.d_mean)
 
@@ -256,7 +264,7 @@ class PileKind(Kind):
                 "lift_speed": scene.run.heap.lift_speed, "lift_steps": pp.lift_steps,
                 "rest_max_chunks": pp.rest_max_chunks,
                 "escape_floor_z": pp.tray_z - scene.particles.d_max,
-                "plates": bool(pp.plate_gap), "plate_gap": pp.plate_gap, "plate_half": pp.plate_gap / 2, "insert_halfx": pp.insert_halfx,
+                "plates": bool(pp.plate_gap), "plates_frictionless": self.frictionless_walls(scene), "plate_gap": pp.plate_gap, "plate_half": pp.plate_gap / 2, "insert_halfx": pp.insert_halfx,
                 "insert_halfy": pp.plate_gap / 2 - 0.03 * d, "centre_halfx": pp.insert_halfx - 0.5 * d,
                 "centre_halfy": pp.plate_gap / 2 - 0.53 * d}
 

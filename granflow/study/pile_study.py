@@ -20,7 +20,7 @@ from .reference import PileReference, load_pile_reference
 #: what the sensitivity table varies
 SET_UP_KEYS = ("geometry.method", "run.heap.lift_speed", "run.heap.pour_height", "run.heap.pour_rate",
                "geometry.base", "geometry.base_bead_diameter", "run.fill.max_time", "engine",
-               "material.rolling_model", "geometry.plate_gap")
+               "material.rolling_model", "geometry.plate_gap", "geometry.plates")
 
 
 def build(name: str, source: str, recs: list[RunRecord], everything: list[RunRecord]) -> Study:
@@ -57,7 +57,8 @@ def _setup(r: RunRecord) -> str:
     model = "" if engine == "liggghts" and rolling in (None, "cdt") else f", {engine} {rolling or 'default'} rolling"
     law = _dig(r.scene, "particles.normal") or {}
     grains = f", grains sd {float(law['sd']) * 1e3:.2g} mm" if law.get("sd") else ""
-    plates = f", between plates {float(geo['plate_gap']) * 1e3:.3g} mm apart" if geo.get("plate_gap") else ""
+    plates = ((", between frictionless plates" if geo.get("plates") == "frictionless" else ", between plates")
+              + f" {float(geo['plate_gap']) * 1e3:.3g} mm apart") if geo.get("plate_gap") else ""
     return f"{base} base, {how}{model}{grains}{plates}"
 
 

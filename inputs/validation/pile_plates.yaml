@@ -9,12 +9,17 @@
 # Cost (granflow check): ~1 400 beads at 5 mm, ~2 900 at 10 mm, ~4 300 at 15 mm; minutes each.
 #   make pile      (granflow sweep inputs/validation/pile_plates.yaml --out runs)
 name: pile-plates
-description: heaps of the reference's grains between two plates 5, 10 and 15 mm apart (the wall material)
+description: heaps of the reference's grains between two plates 5, 10 and 15 mm apart (the wall material), and between frictionless plates
 base: pile_base.yaml
 points:
   - {run.seed: 201, geometry.plate_gap: 0.005}
   - {run.seed: 202, geometry.plate_gap: 0.005}
   - {run.seed: 201, geometry.plate_gap: 0.01}
   - {run.seed: 201, geometry.plate_gap: 0.015}
+  # the control: the same ridges with frictionless plates. A ridge is not a cone: plates hold a
+  # heap up by their friction, and they also turn the cone into a plane slump; the frictionless
+  # plates keep the second and take the first away
+  - {run.seed: 201, geometry.plate_gap: 0.005, geometry.plates: frictionless}
+  - {run.seed: 201, geometry.plate_gap: 0.015, geometry.plates: frictionless}
 slurm:
   time: "02:00:00"
