@@ -47,3 +47,12 @@ def test_no_line_from_one_gap_or_from_open_heaps_alone():
     other = heap(None, 20.0)
     other.scene["geometry"]["base"] = "smooth"  # another set-up: not this heap without plates
     assert gap_series([(one, 27.0, 0.5)], [one, other], _mean) is None
+
+
+def test_a_line_that_does_not_describe_the_heaps_gives_no_gap():
+    """Heaps that rise at once between any plates (a step, not 1/W) make a bad line: said."""
+    plated = [heap(w * 1e-3, 26.0, err=0.3) for w in (5, 10, 15, 20)]
+    pts = [(r, 26.0, 0.3) for r in plated]
+    ser = gap_series(pts, [heap(None, 20.0, seed=s) for s in (1, 2)] + plated, _mean)
+    note = gap_table(ser, 25.2, 0.8).note
+    assert "does not describe these heaps" in note and "is not an answer" in note

@@ -8,6 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from granflow.analysis.stats import chi2_sf
+
 from .collect import RunRecord
 from .drum import EndwallFit, ImpliedLength, endwall_fit_supported, implied_length
 from .drum_points import FILL_KEYS, scene_key
@@ -77,13 +79,19 @@ def gap_table(series: GapSeries, measured_deg: float, measured_err_deg: float) -
                      "inf" if gap is None else f"{1 / x:.3g}", pm(a, e, ".3g"), fmt_num(float(fit.at(x)), ".3g"),
                      f"{a - float(fit.at(x)):+.2f}"])
     w = implied_gap(series, measured_deg, measured_err_deg)
-    if w.length_d is None:
+    at = None
+    if w.length_d is not None:
+        hi = f"{w.high_d:.2g}" if w.high_d is not None else "no limit"
+        at = f"W = {w.length_d:.2g} grain diameters (1 sigma {w.low_d:.2g} to {hi})"
+    other = "theta" if fit.form == "tan" else "tan theta"
+    p = chi2_sf(fit.chi2, fit.dof) if fit.dof else None
+    if p is not None and p < 0.05:  # the line does not describe the points: its gap is no answer
+        where = (f"the line does not describe these heaps (chi2 p = {p:.2g}), so the gap it gives for the "
+                 f"measured angle ({at or 'none'}) is not an answer")
+    elif at is None:
         where = f"the line never reaches the measured {measured_deg:g} deg ({w.note})"
     else:
-        hi = f"{w.high_d:.2g}" if w.high_d is not None else "no limit"
-        where = (f"the line meets the measured {measured_deg:g} ± {measured_err_deg:g} deg at W = {w.length_d:.2g} "
-                 f"grain diameters (1 sigma {w.low_d:.2g} to {hi})")
-    other = "theta" if fit.form == "tan" else "tan theta"
+        where = f"the line meets the measured {measured_deg:g} ± {measured_err_deg:g} deg at {at}"
     return Table(
         "The heap against the distance W between its plates",
         ["point", "gap W [mm]", "W / d", "angle [deg]", "line [deg]", "residual [deg]"], rows,
