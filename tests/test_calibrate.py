@@ -292,3 +292,15 @@ def test_a_prediction_may_take_a_calibrated_value_under_another_key(tmp_path):
     assert base["material"]["wall"]["friction"] == 0.123
     assert base["material"]["rolling_friction"] == yaml.safe_load((tmp_path / "drum.yaml").read_text())[
         "material"]["rolling_friction"]  # not set under its own key
+
+
+def test_an_answer_whose_interval_spans_the_box_is_said_to_be_unconstrained():
+    """A flat response within the targets' errors: the calibration answers, but says the
+    targets do not constrain it, and makes no blind prediction from it."""
+    from granflow.calibrate.search import unconstrained
+
+    rec = {"parameters": [{"key": "geometry.plate_gap", "low": 0.0045, "high": 0.015}],
+           "answer": {"x": [0.0126], "low": [0.0045], "high": [0.0149]}}
+    assert "geometry.plate_gap: its interval [0.0045, 0.0149] spans the whole search box" == unconstrained(rec)
+    rec["answer"].update(low=[0.010], high=[0.0149])
+    assert unconstrained(rec) == ""

@@ -84,6 +84,23 @@ def shortfall(rec: dict) -> str:
                      if not ok)
 
 
+#: an interval that reaches within this fraction of the span of both bounds spans the whole box
+WHOLE_BOX = 0.05
+
+
+def unconstrained(rec: dict) -> str:
+    """The parameters a calibration record's answer leaves unconstrained, in words ('' where
+    none is): their interval spans the whole search box, so the targets do not say where in
+    it the value lies (a flat response within the targets' errors)."""
+    ans = rec.get("answer") or {}
+    out = []
+    for p, lo, hi in zip(rec.get("parameters", ()), ans.get("low", ()), ans.get("high", ())):
+        span = p["high"] - p["low"]
+        if lo - p["low"] <= WHOLE_BOX * span and p["high"] - hi <= WHOLE_BOX * span:
+            out.append(f"{p['key']}: its interval [{lo:.4g}, {hi:.4g}] spans the whole search box")
+    return "; ".join(out)
+
+
 class Surrogate:
     """A Gaussian process of one target's result over the unit box."""
 

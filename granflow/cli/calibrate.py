@@ -48,7 +48,7 @@ def register(subparsers: "argparse._SubParsersAction[argparse.ArgumentParser]") 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """0 when the calibration ended with an answer (converged or not: the record says)."""
     from granflow.calibrate.loop import calibrate, folder
-    from granflow.calibrate.search import shortfall
+    from granflow.calibrate.search import shortfall, unconstrained
     from granflow.calibrate.predict import predict
     from granflow.calibrate.spec import CalibrationError, load_calibration
     from granflow.sweep import local, slurm
@@ -94,6 +94,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.predict and missed:
         raise CalibrationError(f"{cal.name} does not reproduce its targets ({missed}): no blind prediction made "
                                "from it; widen the bounds or calibrate another parameter")
+    loose = unconstrained(record) if ans else ""
+    if loose:
+        print(f"granflow: warning: {cal.name}: the targets do not constrain the answer ({loose})", file=sys.stderr)
+    if args.predict and loose:
+        raise CalibrationError(f"{cal.name} does not constrain its answer ({loose}): no blind prediction made "
+                               "from it; a target that the parameter moves by more than its error is needed")
     if args.predict and ans:
         for sweep_dir in predict(cal, ans["x"], args.out, runner, skip):
             print(f"prediction: {sweep_dir}")

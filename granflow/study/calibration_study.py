@@ -7,7 +7,7 @@ import base64
 from pathlib import Path
 from typing import Any
 
-from granflow.calibrate.search import REACH_Z, shortfall
+from granflow.calibrate.search import REACH_Z, shortfall, unconstrained
 from granflow.run import rundir
 
 from .model import Check, Figure, Study, Table, fmt_num, status_of
@@ -50,6 +50,10 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
                                    f"its sd^2) of the target {t['value']:g} ± {t['error']:g}", f"{m:.4g} ± {sd:.2g}",
                                    status_of(ok), "the calibration's own target", "calibration", number=m,
                                    error=sd, target_value=t["value"]))
+        loose = unconstrained(rec)
+        if loose:
+            st.notes.append(f"the targets do not constrain the answer ({loose}): the runs' results lie within the "
+                            "targets' errors across the box, and no blind prediction is made from it")
         if rec.get("reached") is False:
             st.notes.append(f"the targets are not reached ({shortfall(rec)}): the answer above is only the "
                             "closest point of the box, not a calibrated value, and no blind prediction is made "
@@ -67,7 +71,7 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
         st.figures.append(Figure(f"Calibration {rec['name']}", "Each target's result against the parameter with the "
                                  "surrogate (±2 sigma) and the target's band; below, chi2 and the answer with its "
                                  "interval.", base64.b64encode(png.read_bytes()).decode("ascii")))
-    for p in (rec.get("predict") or []) if rec.get("reached") is not False else []:
+    for p in (rec.get("predict") or []) if rec.get("reached") is not False and not (ans and unconstrained(rec)) else []:
         keys = (rec.get("predict_set") or {}).get(p) or {}
         under = "".join(f", {k} = the calibrated {v}" for k, v in keys.items())
         st.notes.append(f"blind prediction with the calibrated values: the sweep {Path(p).name} run with "
