@@ -74,6 +74,7 @@ def calibration_study(here: Path, rec: dict[str, Any]) -> Study:
     for p in (rec.get("predict") or []) if rec.get("reached") is not False and not (ans and unconstrained(rec)) else []:
         keys = (rec.get("predict_set") or {}).get(p) or {}
         under = "".join(f", {k} = the calibrated {v}" for k, v in keys.items())
-        st.notes.append(f"blind prediction with the calibrated values: the sweep {Path(p).name} run with "
-                        f"'granflow calibrate --predict'{under} (its study is reported beside the others)")
+        st.notes.append(f"blind prediction with the calibrated values: the sweep {Path(p).name}, run by "
+                        f"'granflow calibrate --predict'{under} (its study is reported beside the others where "
+                        "it has run)")
     return st

@@ -7,7 +7,8 @@
 # plates on the measured pile angle, with the material as stated (mu_s 0.16, mu_r 0.09 on the
 # particle radius, the plates at the particle-wall 0.45), and then predicts the drum series
 # in a drum of that thickness (drum_thin_prediction.yaml): no drum data is used for it.
-# Cost: 2-7 min an evaluation on one core (1 300-4 300 beads).
+# Cost: 2-7 min an evaluation on one core (1 300-4 300 beads); 0.8 core-hours for the 8.
+# Answer (2026-12-24): 11.85 mm [8.67, 15], the interval reaching the upper bound.
 #   make calibrate   (granflow calibrate inputs/validation/calibrate_pile_plates.yaml --out runs --predict)
 name: pile-gap
 description: the thickness of the reference's cell from the measured angle of its pile, the material as stated

@@ -4,7 +4,8 @@
 # (geometry.length = the calibrated plate gap), at 1 g, each point its own fill; Fr 1e-3 at
 # 7 MPa with a quarter turn of spin-up and a quarter measured, as drum_thin.yaml. Run as the
 # sweep drum-thin-prediction-calibrated-pile-gap; no drum data is used. Cost on one core at
-# L ~ 7 d: Fr 0.1 ~15 min, 5e-2 ~20 min, 1e-2 ~40 min, 1e-3 ~15 min.
+# the calibrated L = 11.85 mm (granflow sweep --dry-run): Fr 0.1 ~0.4 h, 5e-2 ~0.6 h,
+# 1e-2 ~1.4 h, 1e-3 ~0.7 h; ~3.1 core-hours in all.
 name: drum-thin-prediction
 description: the reference drum at 1 g with its end plates as far apart as the pile's cell
 base: drum_base.yaml
