@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -354,18 +355,35 @@ def headline_drum(results: Path = RESULTS) -> str:
 
 @block("headline-thin", source("drum-thin"))
 def headline_thin(results: Path = RESULTS) -> str:
-    """README: the reference series in the 5 d drum against the reference, with the report's verdicts."""
+    """README: the reference series in the 5 d drum against the reference, a point per Fr and g
+    (its fills averaged, as the report's checks), the collapse across g, and the verdicts."""
     ref = reference_angles()
     data = study(results, "drum-thin")
-    parts = []
-    for r in sorted(data["runs"], key=lambda r: r["results"]["froude"]):
-        res = r["results"]
-        a, ae = ref.get(fr_key(res["froude"]), (math.nan, math.nan))
-        parts.append(f"Fr {fr_text(res['froude'])} {unc(res['angle_deg'], res['angle_stderr_deg'])} deg against "
-                     f"{unc(a, ae)} ({res['angle_deg'] - a:+.1f})")
-    verdicts = [c["pass"] for c in data["checks"] if c["check"].startswith("angle at Fr")]
-    return (", ".join(parts) + f"; {sum(v is True for v in verdicts)} of {len(verdicts)} within the 3 deg band with "
-            "the errors counted" if parts else "no point has finished yet")
+    fills = {(float(row[1]), float(row[2])): int(row[5]) for t in data["tables"]
+             if t["title"].startswith("Dynamic angle") for row in t["rows"]}
+    pts = []
+    for c in data["checks"]:
+        m = re.match(r"angle at Fr = ([0-9.e+-]+), ([0-9.]+) g", c["check"])
+        if m:
+            pts.append((float(m[2]), float(m[1]), c))
+    parts, others = [], []
+    for g, fr, c in sorted(pts):
+        a, ae = ref.get(fr_key(fr), (math.nan, math.nan))
+        n = fills.get((fr, g), 1)
+        angle = f"{unc(c['value'], c['error'])} deg" + (f" ({n} fills)" if n > 1 else "")
+        if g == 1.0:
+            parts.append(f"Fr {fr_text(fr)} {angle} against {unc(a, ae)} ({c['value'] - a:+.1f})")
+        else:
+            others.append(f"{g:g} g {angle} ({c['value'] - a:+.1f})")
+    if not parts:
+        return "no point has finished yet"
+    col = next((c for c in data["checks"] if c["check"].startswith("collapse on Fr")), None)
+    across = (f"; at Fr 1e-2 also " + ", ".join(others)
+              + (f" (one angle across g: spread {col['value']:.2f} +/- {col['error']:.2f} deg, "
+                 f"{'PASS' if col['pass'] else 'FAIL'})" if col else "")) if others else ""
+    verdicts = [c["pass"] for _, _, c in pts]
+    return (", ".join(parts) + across + f"; {sum(v is True for v in verdicts)} of {len(verdicts)} within the 3 deg "
+            "band with the errors counted")
 
 
 def _study_table(results: Path, name: str, title: str) -> str:
@@ -374,6 +392,14 @@ def _study_table(results: Path, name: str, title: str) -> str:
     lines = ["| " + " | ".join(tab["columns"]) + " |", "|" + "---|" * len(tab["columns"])]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in tab["rows"]]
     return "\n".join(lines)
+
+
+@block("pile-plates-table", source("pile-plates"))
+def pile_plates_table(results: Path = RESULTS) -> str:
+    """The heap between two plates 5, 10 and 15 mm apart (and frictionless ones): the report's
+    table, and the heap against the gap with the open heap (the end-wall line's form)."""
+    return (_study_table(results, "pile-plates", "Static angle") + "\n\n"
+            + _study_table(results, "pile-plates", "The heap against the distance"))
 
 
 @block("pile-rolling-table", source("pile-rolling"))
@@ -399,7 +425,6 @@ for _args in (
         ("pile-grains-table", "pile-grains", "Static angle", "The heap against the grains' size spread (sd 0.1 and 0.067 mm)."),
         ("pile-lift-table", "pile-lift", "Static angle", "The heap at slower lifts of the cylinder (5 and 2.5 mm/s)."),
         ("pile-pour-table", "pile-pour", "Static angle", "The beads poured from 20.5, 15 and 9.5 mm."),
-        ("pile-plates-table", "pile-plates", "Static angle", "The heap between two plates 5, 10 and 15 mm apart."),
         ("drum-plates-table", "drum-plates", "Dynamic angle",
          "The 5 d reference drum with its plates at Chrono's combined friction (0.16), and at the first author's time step."),
         ("drum-endlining-table", "drum-endlining", "Dynamic angle",
