@@ -149,6 +149,11 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
     return st
 
 
+def _shown(value: Any) -> Any:
+    """A set-up key's value as the sensitivity table words it: '(default)' where the scene leaves it out."""
+    return "(default)" if value is None else value
+
+
 def _sensitivity(pts: Sequence[tuple[RunRecord, float, float]]) -> Table:
     """Each point against the first of the points that share everything else but the set-up keys."""
     rows = []
@@ -156,7 +161,7 @@ def _sensitivity(pts: Sequence[tuple[RunRecord, float, float]]) -> Table:
     for r, a, e in pts[1:]:
         if scene_key(r.scene, FILL_KEYS + SET_UP_KEYS) != scene_key(base[0].scene, FILL_KEYS + SET_UP_KEYS):
             continue
-        changed = [f"{k} {_dig(base[0].scene, k)} -> {_dig(r.scene, k)}" for k in SET_UP_KEYS
+        changed = [f"{k} {_shown(_dig(base[0].scene, k))} -> {_shown(_dig(r.scene, k))}" for k in SET_UP_KEYS
                    if _dig(r.scene, k) != _dig(base[0].scene, k)]
         rows.append(["; ".join(changed) or "(fill only)", f"{a - base[1]:+.2f} ± {math.hypot(e, base[2]):.2f}"])
     return Table(f"How the angle moves with the set-up (against {_setup(base[0])})", ["change", "angle change [deg]"],
