@@ -264,9 +264,11 @@ class PileKind(Kind):
                 "lift_speed": scene.run.heap.lift_speed, "lift_steps": pp.lift_steps,
                 "rest_max_chunks": pp.rest_max_chunks,
                 "escape_floor_z": pp.tray_z - scene.particles.d_max,
-                "plates": bool(pp.plate_gap), "plates_frictionless": self.frictionless_walls(scene), "plate_gap": pp.plate_gap, "plate_half": pp.plate_gap / 2, "insert_halfx": pp.insert_halfx,
-                "insert_halfy": pp.plate_gap / 2 - 0.03 * d, "centre_halfx": pp.insert_halfx - 0.5 * d,
-                "centre_halfy": pp.plate_gap / 2 - 0.53 * d}
+                # between plates: the plates, and the fill block (its half-widths; centres for create_atoms)
+                "plates": bool(pp.plate_gap), "plates_frictionless": self.frictionless_walls(scene),
+                "plate_gap": pp.plate_gap, "plate_half": pp.plate_gap / 2,
+                "insert_halfx": pp.insert_halfx, "insert_halfy": pp.plate_gap / 2 - 0.03 * d,
+                "centre_halfx": pp.insert_halfx - 0.5 * d, "centre_halfy": pp.plate_gap / 2 - 0.53 * d}
 
     def progress(self, scene: Any, plan: Any, step: int, phase: str, since) -> tuple[str | None, int | None]:
         """The lift in seconds of its whole rise (then the heap rests until it is still: no

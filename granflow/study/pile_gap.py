@@ -6,7 +6,7 @@ al. 2003), fitted over the heaps of one set-up between plates and the same heap 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Callable, Sequence
 
 from granflow.analysis.stats import chi2_sf
 
@@ -39,7 +39,7 @@ class GapSeries:
 
 
 def gap_series(pts: Sequence[tuple[RunRecord, float, float]], everything: Sequence[RunRecord],
-               mean_of: Any) -> GapSeries | None:
+               mean_of: Callable[[Sequence[RunRecord]], tuple[float, float]]) -> GapSeries | None:
     """The heaps between plates among ``pts`` ((first record, mean angle, error) per point)
     that share the first one's set-up but for the gap, and the open heap of that set-up from
     ``everything`` (its fills averaged by ``mean_of``); None under two distances."""
