@@ -16,7 +16,7 @@ import yaml
 
 from granflow.analysis import synthetic
 from granflow.analysis.dumps import read_frames
-from granflow.analysis.heap import NoHeap, heap_angle
+from granflow.analysis.heap import NoHeap, heap_angle, on_base, surface_columns
 from granflow.core.errors import AnalysisError, SceneError
 from granflow.kinds.shapes import base_beads
 from granflow.run.pipeline import run_scene
@@ -288,3 +288,19 @@ def test_granflow_heap_refuses_bad_arguments_in_one_line(tmp_path, capsys, extra
     assert main(["heap", str(path), *extra]) == 1
     err = capsys.readouterr().err
     assert msg in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_surface_columns_keep_each_columns_highest_top():
+    """Three beads share one column and one stands alone; a ridge's rows start at the lower plate."""
+    d = 1e-3
+    xyz = np.array([[0.2e-3, 0.3e-3, 0.0], [0.7e-3, 0.1e-3, 2e-3], [0.5e-3, 0.9e-3, 1e-3], [-2.5e-3, 0.5e-3, 0.0]])
+    r = np.full(4, 0.5e-3)
+    keys, rho, top = surface_columns(xyz, r, d, base_z=-1e-3)
+    got = {tuple(k): (p, t) for k, p, t in zip(keys.tolist(), rho, top)}
+    assert set(got) == {(0, 0), (-3, 0)}
+    assert got[(0, 0)][1] == pytest.approx(3.5e-3) and got[(0, 0)][0] == pytest.approx(math.hypot(0.5e-3, 0.5e-3))
+    assert got[(-3, 0)][1] == pytest.approx(1.5e-3) and got[(-3, 0)][0] == pytest.approx(math.hypot(2.5e-3, 0.5e-3))
+    keys, rho, _ = surface_columns(xyz, r, d, ridge_gap=2e-3)
+    assert sorted(map(tuple, keys.tolist())) == [(-3, 1), (0, 1)]
+    assert sorted(rho) == pytest.approx([0.5e-3, 2.5e-3])
+    assert on_base(xyz, d, 1e-3, base_z=0.0).tolist() == [True, True, True, False]

@@ -94,14 +94,7 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
         raise AnalysisError(f"{frame.source}: no radius or diameter column; pass the bead diameter")
     xyz = frame.positions()
     d = float(2 * np.median(r)) if len(r) else 0.0
-    u, v = xyz[:, 0] - center[0], xyz[:, 1] - center[1]
-    if ridge_gap is None:
-        rho = np.hypot(u, v)
-        on = (xyz[:, 2] > base_z - 0.5 * d) & (rho <= base_radius + d)
-    else:
-        rho = np.abs(u)
-        on = (xyz[:, 2] > base_z - 0.5 * d) & (rho <= base_radius + d) & (np.abs(v) <= ridge_gap / 2 + d)
-        v = v + ridge_gap / 2  # the strips' edges on the plates
+    on = on_base(xyz, d, base_radius, center, base_z, ridge_gap)
     if on.sum() < 20:
         raise AnalysisError(f"{frame.source}: only {int(on.sum())} beads on the base: no heap to measure")
     lowest = float((xyz[on, 2] - r[on]).min()) - base_z
@@ -109,19 +102,13 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
         raise AnalysisError(f"{frame.source}: timestep {frame.timestep}: no bead rests on the base at z = {base_z:g} "
                             f"(the lowest bottom is {lowest / d:.3g} bead diameters above it): the beads are still "
                             "falling, or the base is elsewhere (give its height)")
-    rho, top = rho[on], xyz[on, 2] + r[on] - base_z
-    cell = np.floor(np.column_stack([u[on], v[on]]) / d).astype(np.int64)
-    keys, inv = np.unique(cell, axis=0, return_inverse=True)
-    col_top = np.full(len(keys), -np.inf)
-    np.maximum.at(col_top, inv.ravel(), top)
-    cx, cy = (keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d
+    keys, col_rho, col_top = surface_columns(xyz[on], r[on], d, center, base_z, ridge_gap)
     if ridge_gap is None:
-        col_rho = np.hypot(cx, cy)
+        cx, cy = (keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d
         col_sec = np.minimum(((np.arctan2(cy, cx) + math.pi) / (2 * math.pi) * sectors).astype(int), sectors - 1)
     else:  # a strip one d wide between the plates, on either side of the ridge
         rows = max(1, int(round(ridge_gap / d)))
-        col_rho = np.abs(cx)
-        col_sec = np.clip(keys[:, 1], 0, rows - 1) * 2 + (cx > 0)
+        col_sec = np.clip(keys[:, 1], 0, rows - 1) * 2 + (keys[:, 0] >= 0)
         sectors = 2 * rows
     # the foot: where columns stop standing more than 1.5 d above the base (or the base's edge)
     tall = col_rho[col_top > 1.5 * d]
@@ -168,3 +155,34 @@ def heap_angle(frame: Frame, base_radius: float, center: Sequence[float] = (0.0,
     return HeapAngle(float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))), tuple(float(x) for x in a),
                      math.degrees(math.atan(-slope_all)), float(icpt_all), (inner * foot, outer * foot),
                      float(col_top.max()), foot, rms, int(on.sum()), d, ridge_gap)
+
+
+def on_base(xyz: np.ndarray, d: float, base_radius: float, center: Sequence[float] = (0.0, 0.0),
+            base_z: float = 0.0, ridge_gap: float | None = None) -> np.ndarray:
+    """Pure: the mask of the beads at ``xyz`` [m] that make the heap: above ``base_z`` - d/2
+    and within ``base_radius`` + d of the vertical axis through ``center``; with ``ridge_gap``
+    [m], within ``base_radius`` + d of x = center[0] and gap/2 + d of y = center[1]."""
+    u, v = xyz[:, 0] - center[0], xyz[:, 1] - center[1]
+    above = xyz[:, 2] > base_z - 0.5 * d
+    if ridge_gap is None:
+        return above & (np.hypot(u, v) <= base_radius + d)
+    return above & (np.abs(u) <= base_radius + d) & (np.abs(v) <= ridge_gap / 2 + d)
+
+
+def surface_columns(xyz: np.ndarray, r: np.ndarray, d: float, center: Sequence[float] = (0.0, 0.0),
+                    base_z: float = 0.0, ridge_gap: float | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pure: the surface of the beads at ``xyz`` (radii ``r``) [m] as the highest bead top above
+    ``base_z`` in each column of a square grid ``d`` wide with a corner on the axis through
+    ``center``: (the columns' grid indices, shape (n, 2); their centres' distance from the axis
+    [m]; their tops [m]). With ``ridge_gap`` the grid's y rows start at the lower plate
+    (y = center[1] - gap/2) and the distance is |x - center[0]|."""
+    u, v = xyz[:, 0] - center[0], xyz[:, 1] - center[1]
+    if ridge_gap is not None:
+        v = v + ridge_gap / 2  # the strips' edges on the plates
+    cell = np.floor(np.column_stack([u, v]) / d).astype(np.int64)
+    keys, inv = np.unique(cell, axis=0, return_inverse=True)
+    top = np.full(len(keys), -np.inf)
+    np.maximum.at(top, inv.ravel(), xyz[:, 2] + r - base_z)
+    cx, cy = (keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d
+    return keys, (np.abs(cx) if ridge_gap is not None else np.hypot(cx, cy)), top

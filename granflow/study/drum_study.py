@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
+from granflow.scene.dotted import get_dotted
+
 from . import drum as dm
 from . import drum_figures as figs
 from .collect import RunRecord
@@ -244,27 +246,21 @@ SETUP_ROWS = [
 ]
 
 
-def _dig(data: Any, path: Sequence[str]) -> Any:
-    for k in path:
-        data = data.get(k) if isinstance(data, dict) else None
-    return data
-
-
 def _setup_table(recs: list[RunRecord], ref_setup: dict[str, Any]) -> Table:
     """The runs' drum and material beside the reference's (a wall value left out = the particle one)."""
     rows = []
     for label, spath, rpath, sscale, rscale in SETUP_ROWS:
         vals = []
         for r in recs:
-            v = _dig(r.scene, spath)
+            v = get_dotted(r.scene, ".".join(spath))
             if v is None and spath[:2] == ("material", "wall"):
-                v = _dig(r.scene, ("material", spath[2]))
+                v = get_dotted(r.scene, f"material.{spath[2]}")
             vals.append(v)
         if all(v is None for v in vals) and rpath is None:
             continue
         shown = sorted({fmt_num(v * sscale, ".4g") if isinstance(v, (int, float)) and sscale else str(v)
                         for v in vals if v is not None}) or ["-"]
-        rv = _dig(ref_setup, rpath) if rpath else None
+        rv = get_dotted(ref_setup, ".".join(rpath)) if rpath else None
         ref_s = fmt_num(rv * rscale, ".4g") if isinstance(rv, (int, float)) else ("n/a" if rv is None else str(rv))
         rows.append([label, ", ".join(shown), ref_s])
     return Table("Set-up against the reference's", ["quantity", "runs", "reference"], rows,

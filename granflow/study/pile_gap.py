@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from granflow.analysis.stats import chi2_sf
+from granflow.scene.dotted import get_dotted
 
 from .collect import RunRecord
 from .drum import EndwallFit, ImpliedLength, endwall_fit_supported, implied_length
@@ -20,7 +21,7 @@ GAP_KEY = "geometry.plate_gap"
 
 def plate_gap(r: RunRecord) -> float | None:
     """The run's distance between its plates [m] (None: an open heap)."""
-    g = (r.scene.get("geometry") or {}).get("plate_gap")
+    g = get_dotted(r.scene, "geometry.plate_gap")
     return float(g) if g else None
 
 

@@ -8,6 +8,7 @@ import math
 from typing import Any, Sequence
 
 from granflow.core.errors import GranflowError
+from granflow.scene.dotted import get_dotted
 from granflow.view import picture
 from granflow.view.canvas import figure, png
 
@@ -35,15 +36,8 @@ def references() -> list[dict[str, str]]:
              "source": ref.source, "confidence": ref.confidence}]
 
 
-def _dig(scene: dict[str, Any], dotted: str) -> Any:
-    node: Any = scene
-    for k in dotted.split("."):
-        node = node.get(k) if isinstance(node, dict) else None
-    return node
-
-
 def _setup(r: RunRecord) -> str:
-    geo, heap = r.scene.get("geometry") or {}, _dig(r.scene, "run.heap") or {}
+    geo, heap = r.scene.get("geometry") or {}, get_dotted(r.scene, "run.heap") or {}
     base = str(geo.get("base") or "beads")
     if base == "beads" and geo.get("base_bead_diameter"):
         base += f" of {float(geo['base_bead_diameter']) * 1e3:.3g} mm"
@@ -53,9 +47,9 @@ def _setup(r: RunRecord) -> str:
         height = r.results.get("pour_height_m") or heap.get("pour_height")
         how = (f"poured at {float(heap.get('pour_rate', 0.01)) * 1e3:.3g} g/s from "
                + (f"{float(height) * 1e3:.3g} mm" if height else "the default height"))
-    engine, rolling = r.scene.get("engine") or "liggghts", _dig(r.scene, "material.rolling_model")
+    engine, rolling = r.scene.get("engine") or "liggghts", get_dotted(r.scene, "material.rolling_model")
     model = "" if engine == "liggghts" and rolling in (None, "cdt") else f", {engine} {rolling or 'default'} rolling"
-    law = _dig(r.scene, "particles.normal") or {}
+    law = get_dotted(r.scene, "particles.normal") or {}
     grains = f", grains sd {float(law['sd']) * 1e3:.2g} mm" if law.get("sd") else ""
     plates = ((", between frictionless plates" if geo.get("plates") == "frictionless" else ", between plates")
               + f" {float(geo['plate_gap']) * 1e3:.3g} mm apart") if geo.get("plate_gap") else ""
@@ -100,7 +94,7 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
         pts.append((first, mean, err))
         res = first.results
         rows.append([first.label + (f" + {len(grp) - 1} more fills" if len(grp) > 1 else ""), _setup(first),
-                     fmt_num(_dig(first.scene, "material.rolling_friction"), ".3g"), str(len(grp)),
+                     fmt_num(get_dotted(first.scene, "material.rolling_friction"), ".3g"), str(len(grp)),
                      pm(mean, err, ".3g"), fmt_num(res.get("angle_fit_deg"), ".3g"),
                      f"{diff:+.2f} ± {sigma:.2f}", status_of(ok).upper(),
                      f"{res.get('n_heap')} / {res.get('n_poured')}", fmt_num((res.get("height_m") or 0) * 1e3, ".3g"),
@@ -114,7 +108,7 @@ def pile_study(name: str, source: str, recs: list[RunRecord], ref: PileReference
                                target_value=ref.angle_deg, tolerance=ref.tolerance_deg, unit="deg"))
     for r in no_heap:  # a set-up that makes no heap is an answer too: shown, not compared
         res = r.results
-        rows.append([r.label, _setup(r), fmt_num(_dig(r.scene, "material.rolling_friction"), ".3g"), "1",
+        rows.append([r.label, _setup(r), fmt_num(get_dotted(r.scene, "material.rolling_friction"), ".3g"), "1",
                      f"no heap ({res['no_heap']})" if res.get("no_heap") else "no heap", "", "", "n/a",
                      f"{res.get('n_heap')} / {res.get('n_poured')}", "", "",
                      fmt_num((engine_core_s(r) or 0.0) / 3600, ".3f")])
@@ -161,8 +155,8 @@ def _sensitivity(pts: Sequence[tuple[RunRecord, float, float]]) -> Table:
     for r, a, e in pts[1:]:
         if scene_key(r.scene, FILL_KEYS + SET_UP_KEYS) != scene_key(base[0].scene, FILL_KEYS + SET_UP_KEYS):
             continue
-        changed = [f"{k} {_shown(_dig(base[0].scene, k))} -> {_shown(_dig(r.scene, k))}" for k in SET_UP_KEYS
-                   if _dig(r.scene, k) != _dig(base[0].scene, k)]
+        changed = [f"{k} {_shown(get_dotted(base[0].scene, k))} -> {_shown(get_dotted(r.scene, k))}" for k in SET_UP_KEYS
+                   if get_dotted(r.scene, k) != get_dotted(base[0].scene, k)]
         rows.append(["; ".join(changed) or "(fill only)", f"{a - base[1]:+.2f} ± {math.hypot(e, base[2]):.2f}"])
     return Table(f"How the angle moves with the set-up (against {_setup(base[0])})", ["change", "angle change [deg]"],
                  rows or [["(no other set-up was run)", "n/a"]])

@@ -13,7 +13,7 @@ import numpy as np
 import yaml
 
 from granflow.analysis.dumps import read_frames
-from granflow.analysis.heap import SCATTERED
+from granflow.analysis.heap import SCATTERED, on_base, surface_columns
 from granflow.kinds.pile import HEAP
 from granflow.run import rundir
 
@@ -50,10 +50,8 @@ def picture(run_dir: Path) -> Any:
                       label="fitted flank" if sgn > 0 else None)
     side.set_aspect("equal")
     side.set_xlim(-1.1e3 * rb, 1.1e3 * rb)
-    rho = np.abs(x) if gap else np.hypot(x, y)
-    on = (z > -0.5 * d) & (rho <= rb + d)  # the beads on the base, as the reading takes them
-    if gap:
-        on &= np.abs(y) <= gap / 2 + d
+    xyz = np.column_stack([x, y, z])
+    on = on_base(xyz, d, rb, ridge_gap=gap)  # the beads on the base, as the reading takes them
     height = res.get("height_m") or (float((z[on] + r[on]).max()) if on.any() else d)
     side.set_ylim(-2e3 * d, 1e3 * (height + 3 * d))
     side.set_xlabel("x [mm]")
@@ -62,11 +60,7 @@ def picture(run_dir: Path) -> Any:
                     "a slab 4 d thick through the axis") + f"; {res['n_heap']} of {res['n_poured']} beads on the base",
                    fontsize=9)
     side.legend(fontsize=7, loc="upper right")
-    cell = np.floor(np.column_stack([x[on], y[on] + (gap / 2 if gap else 0.0)]) / d).astype(np.int64)
-    keys, inv = np.unique(cell, axis=0, return_inverse=True)
-    top = np.full(len(keys), -np.inf)
-    np.maximum.at(top, inv.ravel(), z[on] + r[on])
-    crho = np.abs((keys[:, 0] + 0.5) * d) if gap else np.hypot((keys[:, 0] + 0.5) * d, (keys[:, 1] + 0.5) * d)
+    _, crho, top = surface_columns(xyz[on], r[on], d, ridge_gap=gap)
     prof.plot(crho * 1e3, top * 1e3, ".", ms=2, color="0.4", label="highest bead top of each column")
     if heap:
         rr = np.linspace(lo, hi, 2)
