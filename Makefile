@@ -118,7 +118,7 @@ drum: setup ## the reference drum (issue 18): the series against Fr and g, the e
 	$(GRANFLOW) sweep $(VALIDATION)/drum_soft.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/drum_thin.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 
-pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights; heaps between two plates (~1.2 + 1.5 + 0.6 + 1.3 + 0.1 + 0.3 core-hours)
+pile: setup ## the pile study (issue 19): heaps of the drum reference's grains against the measured static angle; the reference code's rolling torque on LAMMPS; the grains' size spread; slower lifts; pours from three heights; heaps between two plates (~1.4 + 1.6 + 0.6 + 1.5 + 0.1 + 0.5 core-hours, as the runs recorded)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_reference.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_rolling.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
 	$(GRANFLOW) sweep $(VALIDATION)/pile_grains.yaml --out $(RUNS) --jobs 2 $(SWEEP_FLAGS)
