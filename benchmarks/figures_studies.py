@@ -434,7 +434,9 @@ for _args in (
         ("drum-thin-table", "drum-thin", "Dynamic angle",
          "The reference series in a drum 5 grains thick (plates 5 mm apart)."),
         ("drum-prediction-table", "drum-prediction-calibrated-pile-mu-s", "Dynamic angle",
-         "The blind drum prediction at the sliding friction calibrated on the pile.")):
+         "The blind drum prediction at the sliding friction calibrated on the pile."),
+        ("drum-gap-prediction-table", "drum-thin-prediction-calibrated-pile-gap", "Dynamic angle",
+         "The blind drum prediction in a drum as thick as the pile's calibrated cell.")):
     _table_block(*_args)
 
 

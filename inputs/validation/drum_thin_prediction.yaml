@@ -6,6 +6,8 @@
 # sweep drum-thin-prediction-calibrated-pile-gap; no drum data is used. Cost on one core at
 # the calibrated L = 11.85 mm (granflow sweep --dry-run): Fr 0.1 ~0.4 h, 5e-2 ~0.6 h,
 # 1e-2 ~1.4 h, 1e-3 ~0.7 h; ~3.1 core-hours in all.
+# Answer (2026-12-24, 3.3 core-hours): 48.58, 42.60, 33.73, 28.47 deg at Fr 0.1, 5e-2, 1e-2,
+# 1e-3: 6.5-8.9 deg below the reference at every Fr (the end-wall line had put Fr 1e-2 at 33.5).
 name: drum-thin-prediction
 description: the reference drum at 1 g with its end plates as far apart as the pile's cell
 base: drum_base.yaml
