@@ -207,6 +207,19 @@ def test_incomplete_or_altered_runs_are_refused(tiny_runs, tmp_path):
     assert issubclass(collect.ReportError, GranflowError)
 
 
+def test_report_writes_the_studies_summary_figures_as_files(tiny_report):
+    """The drum study's angle-Fr figure names a file: it lies beside the HTML as a PNG, the same
+    picture the HTML embeds; figures that name none (each run's picture) are not written."""
+    rep, html_path, _ = tiny_report
+    drum = next(s for s in rep.studies if s.kind == "tumbler")
+    files = sorted((html_path.parent / study_report.REPORT_IMG).glob("*.png"))
+    assert [f.name for f in files] == [f"{drum.name}-angle-fr.png"]
+    blob = files[0].read_bytes()
+    assert blob.startswith(b"\x89PNG")
+    assert base64.b64encode(blob).decode() in html_path.read_text()
+    assert len([f for f in drum.figures if not f.file]) >= 1
+
+
 def test_sweep_file_not_yet_run(tiny_runs, tmp_path):
     study = Path(__file__).resolve().parent.parent / "inputs" / "validation" / "hopper_beverloo.yaml"
     with pytest.raises(collect.ReportError, match="run 'granflow sweep .*hopper_beverloo.yaml"):

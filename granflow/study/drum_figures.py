@@ -48,7 +48,8 @@ def angle_fr(pts: Sequence[Point], ref: DrumReference, others: Sequence[Point] =
     ax.grid(alpha=0.3, which="both")
     return Figure("Dynamic angle against Froude number",
                   "Each point is a run, or the mean of its fills; error bars are ±1 sigma with the fill-to-fill "
-                  "scatter counted. Squares: the reference angles with their errors, and the band.", png(fig))
+                  "scatter counted. Squares: the reference angles with their errors, and the band.", png(fig),
+                  file="angle-fr")
 
 
 def series(pts: Sequence[Point], ref: DrumReference) -> Figure:
@@ -111,7 +112,7 @@ def endwall(plated: Sequence[tuple[float, Point]], periodic: Sequence[Point], fi
     ax.grid(alpha=0.3)
     return Figure(title, "The angle against the inverse distance between the end plates, fitted as "
                          "theta(L) = theta_inf + a d / L (weighted; error bars ±1 sigma with the fill scatter); the "
-                         "periodic drum is the L -> infinity limit the fit should meet.", png(fig))
+                         "periodic drum is the L -> infinity limit the fit should meet.", png(fig), file="endwall")
 
 
 def pictures(pts: Sequence[Point]) -> tuple[list[Figure], list[str]]:

@@ -18,6 +18,9 @@ class Figure:
     title: str
     caption: str
     png_base64: str
+    #: where set, the report also writes the figure as ``img/<study>-<file>.png`` beside the
+    #: HTML, for documents to show (a study's summary figures, not every run's picture)
+    file: str = ""
 
 
 @dataclass

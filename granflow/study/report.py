@@ -11,13 +11,14 @@ against Froude number, the collapse across gravity and the angle series (:mod:`.
 
 from __future__ import annotations
 
+import base64
 import json
 import time
 from pathlib import Path
 from typing import Any
 
 from granflow import __version__
-from granflow.core.files import atomic_write_json, atomic_write_text
+from granflow.core.files import atomic_write_bytes, atomic_write_json, atomic_write_text
 from granflow.core.paths import templates_dir
 
 from . import drum_study, hopper_study, pile_study
@@ -28,6 +29,7 @@ from .model import Report, study_from_results
 REPORT_HTML = "report.html"
 REPORT_MD = "report.md"
 CHECKS_JSON = "checks.json"
+REPORT_IMG = "img"
 
 
 #: kind -> its study module: ``build(name, source, records, all_records) -> Study`` and
@@ -112,11 +114,16 @@ def write_results(report: Report, results_dir: Path | str) -> list[Path]:
 
 
 def write_report(report: Report, out_dir: Path | str) -> tuple[Path, Path]:
-    """Write report.html, report.md and checks.json into ``out_dir`` atomically; returns the
-    first two's paths."""
+    """Write report.html, report.md, checks.json and the studies' figures that name a file
+    (``img/<study>-<file>.png``) into ``out_dir`` atomically; returns the first two's paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     html, md = out / REPORT_HTML, out / REPORT_MD
+    for st in report.studies:
+        for fig in st.figures:
+            if fig.file:
+                (out / REPORT_IMG).mkdir(exist_ok=True)
+                atomic_write_bytes(out / REPORT_IMG / f"{st.name}-{fig.file}.png", base64.b64decode(fig.png_base64))
     atomic_write_json(out / CHECKS_JSON, checks_json(report))
     atomic_write_text(html, render_html(report))
     atomic_write_text(md, render_markdown(report))
