@@ -15,7 +15,7 @@ from granflow.view.canvas import figure, png
 from .collect import RunRecord
 from .drum_points import FILL_KEYS, scene_key
 from .model import Check, Figure, Study, Table, engine_core_s, fmt_num, pm, status_of, study_shell
-from .pile_gap import gap_series, gap_table
+from .pile_gap import gap_series, gap_table, plate_gap
 from .reference import PileReference, load_pile_reference
 
 #: what the sensitivity table varies
@@ -51,8 +51,9 @@ def _setup(r: RunRecord) -> str:
     model = "" if engine == "liggghts" and rolling in (None, "cdt") else f", {engine} {rolling or 'default'} rolling"
     law = get_dotted(r.scene, "particles.normal") or {}
     grains = f", grains sd {float(law['sd']) * 1e3:.2g} mm" if law.get("sd") else ""
+    gap = plate_gap(r)
     plates = ((", between frictionless plates" if geo.get("plates") == "frictionless" else ", between plates")
-              + f" {float(geo['plate_gap']) * 1e3:.3g} mm apart") if geo.get("plate_gap") else ""
+              + f" {gap * 1e3:.3g} mm apart") if gap else ""
     return f"{base} base, {how}{model}{grains}{plates}"
 
 
