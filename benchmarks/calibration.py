@@ -109,8 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--within", type=float, default=0.01)
     ap.add_argument("--budget", type=int, default=15)
     ap.add_argument("--target-seed", type=int, default=9001)
-    ap.add_argument("--target-fills", type=int, default=3,
-                    help="fills the target is the mean of (seeds --target-seed, +1, ...; default 3): its error is "
+    ap.add_argument("--target-fills", type=int, default=12,
+                    help="fills the target is the mean of (seeds --target-seed, +1, ...; default 12): its error is "
                          "the larger of their own errors' and their scatter's standard error")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "bench" / "calibration")
@@ -180,6 +180,10 @@ def engine_comparison(args: argparse.Namespace) -> tuple[dict[str, Any], list[di
         evals = [Evaluation(**{k: (tuple(v) if k == "x" else v) for k, v in e.items()}) for e in rec["evaluations"]]
         hit, trail = evaluations_to_answer(search_of(cal), evals, opt, args.truth, args.within)
         ans = rec["answer"] or {}
+        # the interval is the surrogate's on the optimiser's own evaluations, for all three (CMA-ES has
+        # none of its own: its distribution's spread is its step size); for CMA-ES the surrogate's
+        # best point is given beside the distribution's mean, the answer
+        own = search_of(cal).answer(evals)
         cost = 0.0
         for e in evals:
             for d in e.run_dirs:
@@ -187,14 +191,16 @@ def engine_comparison(args: argparse.Namespace) -> tuple[dict[str, Any], list[di
                 cost += float(m.get("wall_time_s") or 0) * int(m.get("np") or 1)
         rows.append({"optimiser": opt, "evaluations": len(evals), "evaluations_to_answer": hit,
                      "answer": (ans.get("x") or [None])[0], "low": (ans.get("low") or [None])[0],
-                     "high": (ans.get("high") or [None])[0], "cost_core_s": cost,
+                     "high": (ans.get("high") or [None])[0], "surrogate": own.x[0] if own else None,
+                     "cost_core_s": cost,
                      "trail": ";".join("" if x is None else f"{x:.4f}" for _, x in trail)})
     return target, rows
 
 
 def _command(args: argparse.Namespace) -> str:
     return (f"`python -m benchmarks.calibration --scene {Path(args.scene).name} --profile {args.profile or 'none'} "
-            f"--truth {args.truth:g} --budget {args.budget} --seeds {args.seeds}"
+            f"--truth {args.truth:g} --budget {args.budget} --target-fills {getattr(args, 'target_fills', 3)} "
+            f"--seeds {args.seeds}"
             f"{' --synthetic-only' if args.synthetic_only else ''}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
 
 
@@ -209,14 +215,24 @@ def report(args: argparse.Namespace, target: dict[str, Any], rows: list[dict[str
              f"(run.seed {args.target_seed} on: {fills}): {target['result']} = {target['value']:.4g} ± "
              f"{target['error']:.2g}, the larger of the runs' own errors and their scatter "
              f"({', '.join(Path(d).name for d in target['run_dir'].split(';'))}).\n",
-             "| optimiser | evaluations | evaluations to answer | answer | 1 sigma interval | covers the truth "
-             "| cost [core-s] |", "|---|---:|---:|---:|---|---|---:|"]
+             "| optimiser | evaluations | evaluations to answer | answer | surrogate's best [1 sigma interval] "
+             "| interval covers the truth | cost [core-s] |", "|---|---:|---:|---:|---|---|---:|"]
     for r in rows:
         cover = (r["low"] is not None and r["low"] <= args.truth <= r["high"])
+        best = r.get("surrogate")
+        best = "" if best is None else f"{best:.4f} "
         lines.append(f"| {r['optimiser']} | {r['evaluations']} | {r['evaluations_to_answer'] or 'not reached'} | "
-                     f"{r['answer']:.4f} | [{r['low']:.4f}, {r['high']:.4f}] | {'yes' if cover else 'no'} | "
+                     f"{r['answer']:.4f} | {best}[{r['low']:.4f}, {r['high']:.4f}] | {'yes' if cover else 'no'} | "
                      f"{r['cost_core_s']:.0f} |" if r["answer"] is not None else
                      f"| {r['optimiser']} | {r['evaluations']} | not reached | n/a | n/a | n/a | {r['cost_core_s']:.0f} |")
+    total = target["cost_core_s"] + sum(r["cost_core_s"] for r in rows)
+    lines += ["", "The answer of gp and grid is the surrogate's best point; CMA-ES's is its distribution's mean "
+              "(pycma's `xfavorite`). The interval is, for all three, where the Gaussian-process surrogate fitted to "
+              "that optimiser's own evaluations puts chi2 within 1 of its least: CMA-ES gives no interval of its "
+              "own (its distribution's spread is its step size, not an error), so its mean may lie outside it. "
+              "'Evaluations to answer' is about the answer column.", "",
+              f"Engine time, target and evaluations: {total / 3600:.2f} core-hours (from the runs' manifests; "
+              "a re-run reuses them)."]
     return "\n".join(lines) + "\n"
 
 
@@ -245,11 +261,11 @@ def synthetic_report(args: argparse.Namespace, synth: dict[str, list[int | None]
 def to_csv(rows: list[dict[str, Any]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["problem", "optimiser", "evaluations", "evaluations_to_answer", "answer", "low", "high",
-                "cost_core_s", "trail"])
+    w.writerow(["problem", "optimiser", "evaluations", "evaluations_to_answer", "answer", "surrogate_best", "low",
+                "high", "cost_core_s", "trail"])
     for r in rows:
-        w.writerow(["engine", r["optimiser"], r["evaluations"], r["evaluations_to_answer"], r["answer"], r["low"],
-                    r["high"], r["cost_core_s"], r["trail"]])
+        w.writerow(["engine", r["optimiser"], r["evaluations"], r["evaluations_to_answer"], r["answer"],
+                    r.get("surrogate"), r["low"], r["high"], r["cost_core_s"], r["trail"]])
     return buf.getvalue()
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from pathlib import Path
 from typing import Any
 
@@ -361,15 +360,12 @@ def headline_thin(results: Path = RESULTS) -> str:
     data = study(results, "drum-thin")
     fills = {(float(row[1]), float(row[2])): int(row[5]) for t in data["tables"]
              if t["title"].startswith("Dynamic angle") for row in t["rows"]}
-    pts = []
-    for c in data["checks"]:
-        m = re.match(r"angle at Fr = ([0-9.e+-]+), ([0-9.]+) g", c["check"])
-        if m:
-            pts.append((float(m[2]), float(m[1]), c))
+    pts = [(c["where"]["gravity_g"], c["where"]["froude"], c) for c in data["checks"]
+           if {"froude", "gravity_g"} <= set(c.get("where") or {})]
     parts, others = [], []
     for g, fr, c in sorted(pts):
         a, ae = ref.get(fr_key(fr), (math.nan, math.nan))
-        n = fills.get((fr, g), 1)
+        n = fills.get((float(f"{fr:.3g}"), float(f"{g:.3g}")), 1)  # the table's columns are .3g text
         angle = f"{unc(c['value'], c['error'])} deg" + (f" ({n} fills)" if n > 1 else "")
         if g == 1.0:
             parts.append(f"Fr {fr_text(fr)} {angle} against {unc(a, ae)} ({c['value'] - a:+.1f})")

@@ -432,6 +432,10 @@ def test_tumbler_study_collapse_and_reference():
     status = {c.name.split(" (")[0]: c.status for c in st.checks}
     # |41.0 - 41.4| + sqrt(0.3^2 + 1.1^2) = 1.54 and |35.5 - 35.0| + sqrt(0.3^2 + 0.6^2) = 1.17: both within 3
     assert status["angle at Fr = 0.01, 1 g"] == "pass" and status["angle at Fr = 0.001, 1 g"] == "pass"
+    # each point's check carries its Fr and g as numbers, through checks.json and back
+    wheres = sorted((model.Check.from_json(c.to_json("drum")).where for c in st.checks
+                     if c.name.startswith("angle at Fr")), key=lambda w: (w["froude"], w["gravity_g"]))
+    assert wheres == [{"froude": fr, "gravity_g": g} for fr, g in ((1e-3, 1.0), (1e-2, 1.0), (1e-2, 5.0), (1e-2, 25.0))]
     collapse = next(c for c in st.checks if c.name.startswith("collapse"))
     # spread 42.5 - 41.0 = 1.5 > 1 deg; chi2 = (0.567^2 + 0.933^2 + 0.367^2) / 0.09 = 14.7 on 2 dof
     assert collapse.status == "fail" and collapse.number == pytest.approx(1.5)

@@ -100,7 +100,8 @@ def propose(cal: Calibration, search: Search, evals: list[Evaluation], n: int) -
 
 def answer_of(cal: Calibration, search: Search, evals: list[Evaluation]) -> Answer | None:
     """The answer: the surrogate's (gp, grid); CMA-ES's is its distribution's mean, with the
-    surrogate's interval read there."""
+    interval of the surrogate fitted to its evaluations (CMA-ES has no error of its own; the
+    interval is around the surrogate's best point and need not hold the mean)."""
     ans = search.answer(evals)
     if ans is None or cal.optimiser != "cmaes":
         return ans

@@ -161,7 +161,7 @@ def _reference(st: Study, pts: list[Point], ref: DrumReference) -> None:
             + (f" (diff {c.diff_deg:+.2f} ± {c.sigma_deg:.2f})" if c.diff_deg is not None else ""),
             status_of(c.passed), ref.source, ref.confidence + "; band assumed",
             number=p.angle_deg, error=p.error_deg, target_value=c.reference_deg, tolerance=c.tolerance_deg,
-            unit="deg"))
+            unit="deg", where={"froude": p.froude, "gravity_g": p.gravity_g}))
         if c.note:
             st.notes.append(f"{p.label}: {c.note}")
         if drifting:

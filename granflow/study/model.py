@@ -48,15 +48,21 @@ class Check:
     target_value: float | None = None
     tolerance: float | None = None
     unit: str = ""
+    #: the conditions the check is at, as numbers (e.g. froude, gravity_g), for scripts reading
+    #: checks.json; the name says them in words
+    where: dict[str, float] = field(default_factory=dict)
 
     def to_json(self, study: str) -> dict[str, Any]:
         """The check as checks.json lists it (numbers where known, else the report's text)."""
-        return {"study": study, "check": self.name,
-                "value": self.number if self.number is not None else self.value, "error": self.error,
-                "target": self.target_value if self.target_value is not None else self.target,
-                "tolerance": self.tolerance, "unit": self.unit or None, "rule": self.target,
-                "pass": None if self.status == "n/a" else self.status == "pass",
-                "source": self.source, "confidence": self.confidence}
+        out = {"study": study, "check": self.name,
+               "value": self.number if self.number is not None else self.value, "error": self.error,
+               "target": self.target_value if self.target_value is not None else self.target,
+               "tolerance": self.tolerance, "unit": self.unit or None, "rule": self.target,
+               "pass": None if self.status == "n/a" else self.status == "pass",
+               "source": self.source, "confidence": self.confidence}
+        if self.where:
+            out["where"] = dict(self.where)
+        return out
 
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> "Check":
@@ -67,7 +73,8 @@ class Check:
                    value=pm(num, d.get("error")) if num is not None else str(d.get("value")),
                    status=status_of(d.get("pass")), source=str(d.get("source") or ""),
                    confidence=str(d.get("confidence") or ""), number=num, error=d.get("error"),
-                   target_value=target, tolerance=d.get("tolerance"), unit=str(d.get("unit") or ""))
+                   target_value=target, tolerance=d.get("tolerance"), unit=str(d.get("unit") or ""),
+                   where={str(k): float(v) for k, v in (d.get("where") or {}).items()})
 
 
 @dataclass
