@@ -131,7 +131,7 @@ calibrate: setup ## rolling, then sliding friction calibrated on the measured pi
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile_friction.yaml --out $(RUNS) --predict
 	$(GRANFLOW) calibrate $(VALIDATION)/calibrate_pile_plates.yaml --out $(RUNS) --predict
 
-calibrate-bench: setup ## calibration on a known answer: gp, grid and CMA-ES on the default drum -> benchmarks/results/calibration.* (~1.5 core-hours)
+calibrate-bench: setup ## calibration on a known answer: a 12-fill target, then gp, grid and CMA-ES on the default drum -> benchmarks/results/calibration.* (~1.6 core-hours)
 	$(PY) -m benchmarks.calibration --out $(RUNS)/bench/calibration
 
 report: setup ## validation report of the finished study runs -> validation/report/report.{html,md}, checks.json; each study's rows -> validation/results/

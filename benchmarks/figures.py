@@ -15,8 +15,8 @@ block of whole lines (a table), written with a blank line on each side; one insi
 opens an inline block (part of a sentence, one line, no line break). The opening marker's
 note is rewritten too, naming the files the block comes from.
 
-The generators (benchmarks/figures_blocks.py and figures_studies.py, registered in BLOCKS)
-read only committed results files (benchmarks/results/*.csv; the trade-off reports for the
+The generators (benchmarks/figures_blocks.py, figures_studies.py and figures_calibration.py,
+registered in BLOCKS) read only committed results files (benchmarks/results/*.csv; the trade-off reports for the
 Python start-up and the re-timing note, which only they record; the validation studies'
 validation/results/*.json, which make report writes), never runs/, and run nothing. Standard library
 only, so that the check takes well under a second.
@@ -29,7 +29,9 @@ import re
 import sys
 from pathlib import Path
 
+import benchmarks.figures_calibration  # noqa: F401  (registers the calibration benchmark's block)
 import benchmarks.figures_studies  # noqa: F401  (registers the studies' blocks)
+import benchmarks.figures_calibration  # noqa: F401  (registers the calibration benchmark's block)
 from benchmarks.figures_blocks import BLOCKS, RESULTS, ROOT, SOURCES, Generator
 
 __all__ = ["BLOCKS", "RESULTS", "SOURCES", "Generator", "check", "documents", "main", "render"]

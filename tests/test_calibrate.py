@@ -266,6 +266,33 @@ def test_the_perfect_optimisers_ceiling_inverts_the_synthetic_response():
     assert 0.6 < sum(hits) / len(hits) < 0.87
 
 
+def test_the_benchmark_table_names_cmaes_mean_beside_the_surrogates_interval(tmp_path):
+    """CMA-ES answers with its mean, which need not lie in the interval (the surrogate's on its
+    runs): the table and the README's generated sentence give both, each for what it is."""
+    import argparse
+
+    from benchmarks import calibration as bench
+    from benchmarks.figures_calibration import calibration_recovery
+
+    args = argparse.Namespace(scene="tumbler.yaml", profile="fast", truth=0.09, budget=15, target_fills=2, seeds=3,
+                              synthetic_only=False, key="material.rolling_friction", bounds=(0.0, 0.2),
+                              within=0.01, target_seed=9001)
+    target = {"fills": [41.0, 41.6], "fill_errors": [0.4, 0.5], "result": "angle_deg", "value": 41.3,
+              "error": 0.3, "run_dir": "a;b", "cost_core_s": 100.0}
+    rows = [{"optimiser": "gp", "evaluations": 15, "evaluations_to_answer": 3, "answer": 0.0905, "low": 0.0855,
+             "high": 0.0955, "surrogate": 0.0905, "cost_core_s": 1500.0, "trail": ""},
+            {"optimiser": "cmaes", "evaluations": 15, "evaluations_to_answer": None, "answer": 0.0991,
+             "low": 0.0745, "high": 0.0920, "surrogate": 0.083, "cost_core_s": 1400.0, "trail": ""}]
+    md = bench.report(args, target, rows, 60.0)
+    assert "| cmaes | 15 | not reached | 0.0991 | 0.0830 [0.0745, 0.0920] | yes |" in md
+    assert "0.83 core-hours" in md  # (100 + 1500 + 1400) s
+    (tmp_path / "calibration.csv").write_text(bench.to_csv(rows, target))
+    text = calibration_recovery(tmp_path)
+    assert text.startswith("a target of two fills (41.30 +/- 0.30 deg), 15 evaluations each")
+    assert "search 0.0905 [0.0855, 0.0955], within 0.01 from its 3rd evaluation on" in text
+    assert "CMA-ES mean 0.0991 (the surrogate on its runs 0.083 [0.0745, 0.092]), not within the budget" in text
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_cmaes_replays_the_same_generations_for_every_seed(seed):
     # pycma reads seed 0 as "from the clock": a calibration's seed 0 must still replay, or a

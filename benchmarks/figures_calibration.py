@@ -1,0 +1,37 @@
+"""Generated figures of the calibration benchmark on a known answer
+(benchmarks/results/calibration.csv, written by ``python -m benchmarks.calibration``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from benchmarks.figures_blocks import RESULTS, WORDS, block, read_csv
+
+ORDINAL = {1: "1st", 2: "2nd", 3: "3rd"}
+NAMES = {"gp": "the Gaussian-process search", "grid": "the grid", "cmaes": "CMA-ES"}
+
+
+def _nth(n: float | str) -> str:
+    if not isinstance(n, float):
+        return "not within the budget"
+    k = int(n)
+    return f"within 0.01 from its {ORDINAL.get(k, f'{k}th')} evaluation on"
+
+
+@block("calibration-recovery", "calibration.csv")
+def calibration_recovery(results: Path = RESULTS) -> str:
+    """README and docs: the target, and each optimiser's answer, interval and evaluations to answer."""
+    rows = [r for r in read_csv(results, "calibration.csv") if r["problem"] == "engine"]
+    first = rows[0]
+    fills = int(first["target_fills"])
+    parts = []
+    for r in rows:
+        what = f"{r['answer']:.3g}"
+        if r["optimiser"] == "cmaes":  # its answer is its mean; the interval is the surrogate's
+            what = f"mean {what} (the surrogate on its runs {r['surrogate_best']:.3g} [{r['low']:.3g}, {r['high']:.3g}])"
+        else:
+            what += f" [{r['low']:.3g}, {r['high']:.3g}]"
+        cover = "" if r["low"] <= 0.09 <= r["high"] else ", its interval short of the truth"
+        parts.append(f"{NAMES.get(r['optimiser'], r['optimiser'])} {what}, {_nth(r['evaluations_to_answer'])}{cover}")
+    return (f"a target of {WORDS.get(fills, str(fills))} fills ({first['target_value']:.2f} +/- "
+            f"{first['target_error']:.2f} deg), {int(first['evaluations'])} evaluations each: " + "; ".join(parts))
