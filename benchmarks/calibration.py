@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     md = report(args, target, rows, time.time() - t0)
     atomic_write_text(RESULTS / "calibration.md", md)
-    atomic_write_text(RESULTS / "calibration.csv", to_csv(rows, target))
+    atomic_write_text(RESULTS / "calibration.csv", to_csv(rows, target, args.truth, args.within))
     print(md)
     return 0
 
@@ -199,7 +199,7 @@ def engine_comparison(args: argparse.Namespace) -> tuple[dict[str, Any], list[di
 
 def _command(args: argparse.Namespace) -> str:
     return (f"`python -m benchmarks.calibration --scene {Path(args.scene).name} --profile {args.profile or 'none'} "
-            f"--truth {args.truth:g} --budget {args.budget} --target-fills {getattr(args, 'target_fills', 3)} "
+            f"--truth {args.truth:g} --budget {args.budget} --target-fills {args.target_fills} "
             f"--seeds {args.seeds}"
             f"{' --synthetic-only' if args.synthetic_only else ''}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
 
@@ -207,8 +207,8 @@ def _command(args: argparse.Namespace) -> str:
 def report(args: argparse.Namespace, target: dict[str, Any], rows: list[dict[str, Any]], elapsed: float) -> str:
     fills = ", ".join(f"{v:.4g} ± {e:.2g}" for v, e in zip(target["fills"], target["fill_errors"]))
     lines = ["# Calibration on a known answer\n",
-             f"{_command(args)}, {elapsed / 60:.0f} min this invocation (runs already under --out reused). The same comparison on a synthetic response, with the "
-             "target's own limit: `calibration_synthetic.md`.\n",
+             f"{_command(args)}, {elapsed / 60:.0f} min this invocation (runs already under --out reused). The "
+             "same comparison on a synthetic response, with the target's own limit: `calibration_synthetic.md`.\n",
              f"Parameter {args.key} in [{args.bounds[0]:g}, {args.bounds[1]:g}]; truth {args.truth:g}; an answer counts "
              f"once it stays within {args.within:g} of the truth for every later evaluation.\n",
              f"Target: the scene run at {args.key} = {args.truth:g} from {len(target['fills'])} fills "
@@ -258,16 +258,17 @@ def synthetic_report(args: argparse.Namespace, synth: dict[str, list[int | None]
     return "\n".join(lines) + "\n"
 
 
-def to_csv(rows: list[dict[str, Any]], target: dict[str, Any]) -> str:
-    """The engine comparison's rows, each with the target it calibrated on (its mean, error, fills)."""
+def to_csv(rows: list[dict[str, Any]], target: dict[str, Any], truth: float, within: float) -> str:
+    """The engine comparison's rows, each with the problem it solved: the truth, the window an
+    answer counts within, the target (its mean, error and fills)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["problem", "optimiser", "evaluations", "evaluations_to_answer", "answer", "surrogate_best", "low",
-                "high", "cost_core_s", "target_value", "target_error", "target_fills", "trail"])
+                "high", "cost_core_s", "truth", "within", "target_value", "target_error", "target_fills", "trail"])
     for r in rows:
         w.writerow(["engine", r["optimiser"], r["evaluations"], r["evaluations_to_answer"], r["answer"],
-                    r.get("surrogate"), r["low"], r["high"], r["cost_core_s"], target["value"], target["error"],
-                    len(target["fills"]), r["trail"]])
+                    r.get("surrogate"), r["low"], r["high"], r["cost_core_s"], truth, within, target["value"],
+                    target["error"], len(target["fills"]), r["trail"]])
     return buf.getvalue()
 
 

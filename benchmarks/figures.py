@@ -31,7 +31,6 @@ from pathlib import Path
 
 import benchmarks.figures_calibration  # noqa: F401  (registers the calibration benchmark's block)
 import benchmarks.figures_studies  # noqa: F401  (registers the studies' blocks)
-import benchmarks.figures_calibration  # noqa: F401  (registers the calibration benchmark's block)
 from benchmarks.figures_blocks import BLOCKS, RESULTS, ROOT, SOURCES, Generator
 
 __all__ = ["BLOCKS", "RESULTS", "SOURCES", "Generator", "check", "documents", "main", "render"]

@@ -11,11 +11,12 @@ ORDINAL = {1: "1st", 2: "2nd", 3: "3rd"}
 NAMES = {"gp": "the Gaussian-process search", "grid": "the grid", "cmaes": "CMA-ES"}
 
 
-def _nth(n: float | str) -> str:
+def _nth(n: float | str, within: float) -> str:
+    """When the answer settled within ``within`` of the truth (an empty cell: never)."""
     if not isinstance(n, float):
         return "not within the budget"
     k = int(n)
-    return f"within 0.01 from its {ORDINAL.get(k, f'{k}th')} evaluation on"
+    return f"within {within:g} from its {ORDINAL.get(k, f'{k}th')} evaluation on"
 
 
 @block("calibration-recovery", "calibration.csv")
@@ -28,10 +29,12 @@ def calibration_recovery(results: Path = RESULTS) -> str:
     for r in rows:
         what = f"{r['answer']:.3g}"
         if r["optimiser"] == "cmaes":  # its answer is its mean; the interval is the surrogate's
-            what = f"mean {what} (the surrogate on its runs {r['surrogate_best']:.3g} [{r['low']:.3g}, {r['high']:.3g}])"
+            what = (f"mean {what} (the surrogate on its runs {r['surrogate_best']:.3g} "
+                    f"[{r['low']:.3g}, {r['high']:.3g}])")
         else:
             what += f" [{r['low']:.3g}, {r['high']:.3g}]"
-        cover = "" if r["low"] <= 0.09 <= r["high"] else ", its interval short of the truth"
-        parts.append(f"{NAMES.get(r['optimiser'], r['optimiser'])} {what}, {_nth(r['evaluations_to_answer'])}{cover}")
+        cover = "" if r["low"] <= r["truth"] <= r["high"] else ", its interval short of the truth"
+        parts.append(f"{NAMES.get(r['optimiser'], r['optimiser'])} {what}, "
+                     f"{_nth(r['evaluations_to_answer'], r['within'])}{cover}")
     return (f"a target of {WORDS.get(fills, str(fills))} fills ({first['target_value']:.2f} +/- "
             f"{first['target_error']:.2f} deg), {int(first['evaluations'])} evaluations each: " + "; ".join(parts))

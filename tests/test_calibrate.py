@@ -286,7 +286,7 @@ def test_the_benchmark_table_names_cmaes_mean_beside_the_surrogates_interval(tmp
     md = bench.report(args, target, rows, 60.0)
     assert "| cmaes | 15 | not reached | 0.0991 | 0.0830 [0.0745, 0.0920] | yes |" in md
     assert "0.83 core-hours" in md  # (100 + 1500 + 1400) s
-    (tmp_path / "calibration.csv").write_text(bench.to_csv(rows, target))
+    (tmp_path / "calibration.csv").write_text(bench.to_csv(rows, target, 0.09, 0.01))
     text = calibration_recovery(tmp_path)
     assert text.startswith("a target of two fills (41.30 +/- 0.30 deg), 15 evaluations each")
     assert "search 0.0905 [0.0855, 0.0955], within 0.01 from its 3rd evaluation on" in text
