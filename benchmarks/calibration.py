@@ -12,7 +12,8 @@ CMA-ES, each with the same budget on the same problem; every evaluation is its o
 Evaluations to answer: the number after which the answer stays within ``--within`` of the
 truth for every later evaluation (answers replayed from each calibration's evaluations, as
 the calibration itself would have given them). The same comparison on a synthetic response
-(a saturating curve plus fill noise, 12 seeds by default, no engine) gives the optimisers' spread.
+(a saturating curve plus fill noise, 12 seeds by default, no engine) gives the optimisers' spread,
+for a target of one fill and one of ``--target-fills``.
 
 Writes benchmarks/results/calibration.{csv,md} (the rows and the report). Runs are
 content-addressed under --out: a re-run reuses them.
@@ -74,11 +75,14 @@ def response(x: float) -> float:
     return 26.0 + 12.0 * (1.0 - math.exp(-x / 0.06))
 
 
-def synthetic(optimiser: str, seed: int, truth: float, budget: int, noise: float = 0.4) -> int | None:
-    """Evaluations to answer on :func:`response` + fill noise (the target one such run at the truth)."""
+def synthetic(optimiser: str, seed: int, truth: float, budget: int, noise: float = 0.4, fills: int = 1,
+              within: float = 0.01) -> int | None:
+    """Evaluations to answer on :func:`response` + fill noise (the target the mean of ``fills``
+    such runs at the truth: its noise noise / sqrt(fills))."""
     rng = np.random.default_rng(seed)
-    target = response(truth) + rng.normal(0, noise)
-    search = Search([0.0], [0.3], [(target, noise)], seed=seed)
+    target_err = noise / math.sqrt(fills)
+    target = response(truth) + rng.normal(0, target_err)
+    search = Search([0.0], [0.3], [(target, target_err)], seed=seed)
     evals: list[Evaluation] = []
     while len(evals) < budget:
         n = min(4 if optimiser == "cmaes" else 2, budget - len(evals))
@@ -86,14 +90,14 @@ def synthetic(optimiser: str, seed: int, truth: float, budget: int, noise: float
               if optimiser == "grid" else search.propose_cmaes(evals, n)[0][:n])
         for j, x in enumerate(xs):
             evals.append(Evaluation(len(evals), tuple(x), len(evals), [response(x[0]) + rng.normal(0, noise)], [0.3]))
-    return evaluations_to_answer(search, evals, optimiser, truth, 0.01)[0]
+    return evaluations_to_answer(search, evals, optimiser, truth, within)[0]
 
 
-def ceiling(seed: int, truth: float, within: float, noise: float = 0.4) -> bool:
+def ceiling(seed: int, truth: float, within: float, noise: float = 0.4, fills: int = 1) -> bool:
     """Whether a perfect optimiser could answer on seed ``seed``'s target: the noise-free response
     inverted at the noisy target lands within ``within`` of ``truth`` (the target's own error
     bounds every optimiser's; the same random stream as :func:`synthetic`'s target)."""
-    target = response(truth) + np.random.default_rng(seed).normal(0, noise)
+    target = response(truth) + np.random.default_rng(seed).normal(0, noise / math.sqrt(fills))
     frac = (target - 26.0) / 12.0
     x = math.inf if frac >= 1.0 else 0.0 if frac <= 0.0 else -0.06 * math.log(1.0 - frac)
     return abs(x - truth) <= within
@@ -119,11 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     t0 = time.time()
     rows: list[dict[str, Any]] = []
-    synth = {o: [synthetic(o, s, args.truth, args.budget) for s in range(args.seeds)] for o in OPTIMISERS}
+    # the target of one fill, and of as many fills as the engine's target
+    cases = sorted({1, args.target_fills})
+    synth = {f: {o: [synthetic(o, s, args.truth, args.budget, fills=f, within=args.within) for s in range(args.seeds)]
+                 for o in OPTIMISERS} for f in cases}
     target = None
     if not args.synthetic_only:
         target, rows = engine_comparison(args)
-    limit = [ceiling(s, args.truth, args.within) for s in range(args.seeds)]
+    limit = {f: [ceiling(s, args.truth, args.within, fills=f) for s in range(args.seeds)] for f in cases}
     RESULTS.mkdir(parents=True, exist_ok=True)
     synth_md = synthetic_report(args, synth, limit, time.time() - t0)
     atomic_write_text(RESULTS / "calibration_synthetic.md", synth_md)
@@ -236,25 +243,35 @@ def report(args: argparse.Namespace, target: dict[str, Any], rows: list[dict[str
     return "\n".join(lines) + "\n"
 
 
-def synthetic_report(args: argparse.Namespace, synth: dict[str, list[int | None]], limit: list[bool],
-                     elapsed: float) -> str:
-    """The optimisers on the synthetic response, beside what the target's own noise allows."""
-    n = len(limit)
+def synthetic_report(args: argparse.Namespace, synth: dict[int, dict[str, list[int | None]]],
+                     limit: dict[int, list[bool]], elapsed: float) -> str:
+    """The optimisers on the synthetic response, for each target (by its fills), beside what the
+    target's own noise allows."""
+    cases = sorted(synth)
+    n = args.seeds
+    one = limit[1] if 1 in limit else next(iter(limit.values()))
     lines = ["# Calibration on a known answer: the synthetic response\n",
              f"{_command(args)}, {elapsed / 60:.1f} min for this part.\n",
              f"Angle = 26 + 12 (1 - exp(-x / 0.06)) deg, rising and saturating as an angle does with rolling friction "
-             f"(44.6 deg per unit at x = 0.09); fill noise 0.4 deg on every evaluation; the target one such run at "
-             f"the truth {args.truth:g}; an answer counts once it stays within {args.within:g} of the truth; "
-             f"{args.budget} evaluations; {n} seeds, no engine. The target's noise alone (0.4 deg, 0.009 in x) "
+             f"(44.6 deg per unit at x = 0.09); fill noise 0.4 deg on every evaluation; the target the mean of "
+             f"{' or '.join(str(f) for f in cases)} such runs at the truth {args.truth:g} (its error 0.4 deg / "
+             f"sqrt(fills)); an answer counts once it stays within {args.within:g} of the truth; "
+             f"{args.budget} evaluations; {n} seeds, no engine. A one-fill target's noise alone (0.4 deg, 0.009 in x) "
              f"puts the answer of a perfect optimiser (the noise-free curve inverted at the target) within "
-             f"{args.within:g} of the truth on {sum(limit)} of {n} seeds: an optimiser that finds the curve's crossing "
-             "can expect no better on this problem (luck in its own evaluations aside), and a miss on one target "
-             "is no verdict on an optimiser.\n",
-             "| optimiser | reached within the budget | median evaluations to answer |", "|---|---:|---:|"]
-    for o, hits in synth.items():
-        ok = [h for h in hits if h is not None]
-        lines.append(f"| {o} | {len(ok)} of {len(hits)} | {statistics.median(ok) if ok else 'n/a'} |")
-    lines.append(f"| perfect (the curve itself, at the target) | {sum(limit)} of {n} | 0 |")
+             f"{args.within:g} of the truth on {sum(one)} of {n} seeds: an optimiser that finds the curve's crossing "
+             "can expect no better on that problem (luck in its own evaluations aside), and a miss on one target "
+             "is no verdict on an optimiser. A target of many fills leaves the window to the optimiser.\n",
+             "| optimiser | " + " | ".join(f"target of {f} fill{'s' if f > 1 else ''}: reached, median evaluations"
+                                        for f in cases) + " |", "|---|" + "---:|" * len(cases)]
+    for o in OPTIMISERS:
+        cells = []
+        for f in cases:
+            hits = synth[f][o]
+            ok = [h for h in hits if h is not None]
+            cells.append(f"{len(ok)} of {len(hits)}, {statistics.median(ok) if ok else 'n/a'}")
+        lines.append(f"| {o} | " + " | ".join(cells) + " |")
+    lines.append("| perfect (the curve itself, at the target) | "
+                 + " | ".join(f"{sum(limit[f])} of {n}, 0" for f in cases) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -272,13 +289,14 @@ def to_csv(rows: list[dict[str, Any]], target: dict[str, Any], truth: float, wit
     return buf.getvalue()
 
 
-def synthetic_csv(synth: dict[str, list[int | None]], limit: list[bool]) -> str:
+def synthetic_csv(synth: dict[int, dict[str, list[int | None]]], limit: dict[int, list[bool]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["optimiser", "seed", "evaluations_to_answer", "perfect_optimiser_within"])
-    for o, hits in synth.items():
-        for s, h in enumerate(hits):
-            w.writerow([o, s, h, limit[s]])
+    w.writerow(["target_fills", "optimiser", "seed", "evaluations_to_answer", "perfect_optimiser_within"])
+    for f, by_opt in synth.items():
+        for o, hits in by_opt.items():
+            for s, h in enumerate(hits):
+                w.writerow([f, o, s, h, limit[f][s]])
     return buf.getvalue()
 
 

@@ -38,3 +38,22 @@ def calibration_recovery(results: Path = RESULTS) -> str:
                      f"{_nth(r['evaluations_to_answer'], r['within'])}{cover}")
     return (f"a target of {WORDS.get(fills, str(fills))} fills ({first['target_value']:.2f} +/- "
             f"{first['target_error']:.2f} deg), {int(first['evaluations'])} evaluations each: " + "; ".join(parts))
+
+
+@block("calibration-synthetic", "calibration_synthetic.csv")
+def calibration_synthetic(results: Path = RESULTS) -> str:
+    """README and docs: how often each optimiser recovers the truth on the synthetic response, for
+    a one-fill target and a many-fill one, beside a perfect optimiser."""
+    rows = read_csv(results, "calibration_synthetic.csv")
+    cases = sorted({int(r["target_fills"]) for r in rows})
+    parts = []
+    for f in cases:
+        mine = [r for r in rows if int(r["target_fills"]) == f]
+        seeds = sorted({int(r["seed"]) for r in mine})
+        perfect = sum(r["perfect_optimiser_within"] == "True" for r in mine if r["optimiser"] == mine[0]["optimiser"])
+        reached = {o: sum(isinstance(r["evaluations_to_answer"], float) for r in mine if r["optimiser"] == o)
+                   for o in dict.fromkeys(r["optimiser"] for r in mine)}
+        got = ", ".join(f"{NAMES.get(o, o)} {k}" for o, k in reached.items())
+        parts.append(f"with a target of {WORDS.get(f, str(f))} fill{'s' if f > 1 else ''}, {got} of {len(seeds)} "
+                     f"seeds (a perfect optimiser {perfect})")
+    return "; ".join(parts)

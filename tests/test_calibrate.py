@@ -272,7 +272,7 @@ def test_the_benchmark_table_names_cmaes_mean_beside_the_surrogates_interval(tmp
     import argparse
 
     from benchmarks import calibration as bench
-    from benchmarks.figures_calibration import calibration_recovery
+    from benchmarks.figures_calibration import calibration_recovery, calibration_synthetic
 
     args = argparse.Namespace(scene="tumbler.yaml", profile="fast", truth=0.09, budget=15, target_fills=2, seeds=3,
                               synthetic_only=False, key="material.rolling_friction", bounds=(0.0, 0.2),
@@ -291,6 +291,12 @@ def test_the_benchmark_table_names_cmaes_mean_beside_the_surrogates_interval(tmp
     assert text.startswith("a target of two fills (41.30 +/- 0.30 deg), 15 evaluations each")
     assert "search 0.0905 [0.0855, 0.0955], within 0.01 from its 3rd evaluation on" in text
     assert "CMA-ES mean 0.0991 (the surrogate on its runs 0.083 [0.0745, 0.092]), not within the budget" in text
+    # the synthetic comparison's sentence counts each target's recoveries from its rows
+    synth = {1: {"gp": [3, None], "grid": [4, 5]}, 12: {"gp": [2, 6], "grid": [None, None]}}
+    (tmp_path / "calibration_synthetic.csv").write_text(bench.synthetic_csv(synth, {1: [True, False], 12: [True, True]}))
+    assert calibration_synthetic(tmp_path) == (
+        "with a target of one fill, the Gaussian-process search 1, the grid 2 of 2 seeds (a perfect optimiser 1); "
+        "with a target of 12 fills, the Gaussian-process search 2, the grid 0 of 2 seeds (a perfect optimiser 2)")
 
 
 @pytest.mark.parametrize("seed", [0, 1])
