@@ -185,12 +185,13 @@ def engine_comparison(args: argparse.Namespace) -> tuple[dict[str, Any], list[di
         cal = load_calibration(cal_file)
         rec = calibrate(cal, work, lambda sw, todo: local.run_local(sw, todo, jobs=args.jobs))
         evals = [Evaluation(**{k: (tuple(v) if k == "x" else v) for k, v in e.items()}) for e in rec["evaluations"]]
-        hit, trail = evaluations_to_answer(search_of(cal), evals, opt, args.truth, args.within)
+        search = search_of(cal)
+        hit, trail = evaluations_to_answer(search, evals, opt, args.truth, args.within)
         ans = rec["answer"] or {}
         # the interval is the surrogate's on the optimiser's own evaluations, for all three (CMA-ES has
         # none of its own: its distribution's spread is its step size); for CMA-ES the surrogate's
         # best point is given beside the distribution's mean, the answer
-        own = search_of(cal).answer(evals)
+        own = search.answer(evals)
         cost = 0.0
         for e in evals:
             for d in e.run_dirs:
